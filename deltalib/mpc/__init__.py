@@ -1,0 +1,9 @@
+"""Linear model predictive control, in the parts the book teaches.
+
+This package is being split into its parts (formulation, estimator, backends, solution,
+the controller composing them); the public names are those below.
+"""
+
+from .controller import LinearMPC, MPCSolution, MPCSolverError, prediction_matrices
+
+__all__ = ["LinearMPC", "MPCSolution", "MPCSolverError", "prediction_matrices"]
