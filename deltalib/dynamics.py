@@ -62,6 +62,7 @@ __all__ = [
     "mass_matrix",
     "nonlinear_plant",
     "platform_hessian",
+    "platform_hessian_parts",
     "platform_mass",
     "potential_energy",
     "total_energy",
@@ -213,8 +214,17 @@ def _kin(robot: DeltaRobot, th: NDArray[np.float64]):
     return p, jac, s, de, dde
 
 
-def _hessian(jac, s, de, dde):
+def platform_hessian_parts(
+    jac: NDArray[np.float64], s: NDArray[np.float64], de: NDArray[np.float64],
+    dde: NDArray[np.float64],
+) -> NDArray[np.float64]:
     """Second derivatives d2p/dtheta_j dtheta_k, shape (n, 3(xyz), 3(j), 3(k)).
+
+    The computation inside :func:`platform_hessian` (chapter 6 shows it), from the
+    first-order quantities: ``jac`` the Jacobians (n, 3, 3), ``s`` the forearm vectors
+    (n, 3, 3, row i for arm i), ``de`` and ``dde`` the first and second derivatives of
+    the elbow positions with respect to their joint angles (n, 3, 3). Returns the
+    array ``H`` with ``H[n, :, j, k] = d2p/dtheta_j dtheta_k``.
 
     Along a path theta(t) with theta_ddot = 0, the second derivative of the
     constraint gives ``s_i . p_ddot = s_i . E_i'' thd_i^2 - |p_dot - E_i' thd_i|^2``:
@@ -262,7 +272,7 @@ def platform_hessian(robot: DeltaRobot, theta: ArrayLike) -> NDArray[np.float64]
     """
     th, single = _as_joint(theta, "theta")
     _, jac, s, de, dde = _kin(robot, th)
-    return _out(_hessian(jac, s, de, dde), single)
+    return _out(platform_hessian_parts(jac, s, de, dde), single)
 
 
 def jacobian_derivative(robot: DeltaRobot, theta: ArrayLike,
@@ -288,7 +298,7 @@ def jacobian_derivative(robot: DeltaRobot, theta: ArrayLike,
     """
     th, thd, single = _pair(theta, theta_dot, "theta_dot")
     _, jac, s, de, dde = _kin(robot, th)
-    h = _hessian(jac, s, de, dde)
+    h = platform_hessian_parts(jac, s, de, dde)
     return _out(np.einsum("najk,nk->naj", h, thd), single)
 
 
@@ -354,7 +364,7 @@ def coriolis(robot: DeltaRobot, theta: ArrayLike, theta_dot: ArrayLike) -> NDArr
     """
     th, thd, single = _pair(theta, theta_dot, "theta_dot")
     _, jac, s, de, dde = _kin(robot, th)
-    jdot = np.einsum("najk,nk->naj", _hessian(jac, s, de, dde), thd)
+    jdot = np.einsum("najk,nk->naj", platform_hessian_parts(jac, s, de, dde), thd)
     return _out(platform_mass(robot) * np.einsum("naj,nak->njk", jac, jdot), single)
 
 
@@ -405,7 +415,7 @@ def gravity_stiffness(robot: DeltaRobot, theta: ArrayLike) -> NDArray[np.float64
     """
     th, single = _as_joint(theta, "theta")
     _, jac, s, de, dde = _kin(robot, th)
-    hz = _hessian(jac, s, de, dde)[:, 2]
+    hz = platform_hessian_parts(jac, s, de, dde)[:, 2]
     g = robot.gravity
     k = g * _arm_gravity_moment(robot) * np.sin(th)[:, :, None] * np.eye(3)[None]
     return _out(k + platform_mass(robot) * g * hz, single)
@@ -501,7 +511,7 @@ def inverse_dynamics(robot: DeltaRobot, theta: ArrayLike, theta_dot: ArrayLike,
     _, thdd, _ = _pair(theta, theta_ddot, "theta_ddot")
     _, jac, s, de, dde = _kin(robot, th)
     mp, g = platform_mass(robot), robot.gravity
-    jdot_thd = np.einsum("najk,nj,nk->na", _hessian(jac, s, de, dde), thd, thd)
+    jdot_thd = np.einsum("najk,nj,nk->na", platform_hessian_parts(jac, s, de, dde), thd, thd)
     pddot = np.einsum("naj,nj->na", jac, thdd) + jdot_thd
     tau = (arm_inertia(robot) * thdd + mp * np.einsum("naj,na->nj", jac, pddot)
            - g * _arm_gravity_moment(robot) * np.cos(th) + mp * g * jac[:, 2, :])
@@ -537,7 +547,7 @@ def forward_dynamics(robot: DeltaRobot, theta: ArrayLike, theta_dot: ArrayLike,
     _, tq, _ = _pair(theta, tau, "tau")
     _, jac, s, de, dde = _kin(robot, th)
     mp, g = platform_mass(robot), robot.gravity
-    jdot_thd = np.einsum("najk,nj,nk->na", _hessian(jac, s, de, dde), thd, thd)
+    jdot_thd = np.einsum("najk,nj,nk->na", platform_hessian_parts(jac, s, de, dde), thd, thd)
     m = arm_inertia(robot) * np.eye(3) + mp * np.einsum("naj,nak->njk", jac, jac)
     rhs = (tq - mp * np.einsum("naj,na->nj", jac, jdot_thd)
            + g * _arm_gravity_moment(robot) * np.cos(th) - mp * g * jac[:, 2, :])

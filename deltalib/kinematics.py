@@ -24,15 +24,20 @@ from .robot import DeltaRobot
 
 __all__ = [
     "UnreachableError",
+    "arm_frame",
     "elbow_positions",
     "fk",
     "fk_both",
+    "fk_unchecked",
     "ik",
+    "ik_unchecked",
     "jacobian",
+    "jacobian_parts",
     "platform_joints",
     "reachable",
     "sample_workspace",
     "singularity_measures",
+    "sphere_centres",
 ]
 
 _EZ = np.array([0.0, 0.0, 1.0])
@@ -160,11 +165,26 @@ def platform_joints(robot: DeltaRobot, p: ArrayLike) -> NDArray[np.float64]:
     return _unbatch(joints, single)
 
 
-def _arm_frame(robot: DeltaRobot, pts: NDArray[np.float64]):
+def arm_frame(
+    robot: DeltaRobot, pts: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """Coordinates of each arm's closing point in that arm's plane.
 
-    Returns ``(x, y, z)``, each of shape (n, 3): radial, tangential and vertical
-    coordinates of ``p + r u_i - R u_i`` in the frame (u_i, v_i, e_z) of arm i.
+    The building block of :func:`ik` (chapter 3 shows it): the point
+    ``p + r u_i - R u_i`` is the platform joint of arm i seen from its actuated joint.
+
+    Parameters
+    ----------
+    robot : DeltaRobot
+        The robot.
+    pts : ndarray, shape (n, 3)
+        Platform positions in m (a batch: use ``p[None]`` for one point). No checks.
+
+    Returns
+    -------
+    x, y, z : ndarray, each of shape (n, 3)
+        Radial, tangential and vertical coordinates (m) of that point in the frame
+        ``(u_i, v_i, e_z)`` of arm i, one column per arm.
     """
     u = robot.arm_directions
     v = np.column_stack([-u[:, 1], u[:, 0], np.zeros(3)])
@@ -172,8 +192,13 @@ def _arm_frame(robot: DeltaRobot, pts: NDArray[np.float64]):
     return np.einsum("nij,ij->ni", q, u), np.einsum("nij,ij->ni", q, v), q[:, :, 2]
 
 
-def _ik_raw(robot: DeltaRobot, pts: NDArray[np.float64]):
-    """Knee-out joint angles and the reachability margin (both (n, 3)).
+def ik_unchecked(
+    robot: DeltaRobot, pts: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Knee-out joint angles and the reachability margins, without any check.
+
+    The closed form inside :func:`ik` (chapter 3 shows it); :func:`ik` adds the
+    input checks, the reachability test and the joint limits.
 
     In arm i's plane, the elbow lies on a circle of radius L about the joint; the
     platform joint, seen from the joint, is at radial distance ``x``, height ``z``
@@ -181,9 +206,24 @@ def _ik_raw(robot: DeltaRobot, pts: NDArray[np.float64]):
     in-plane distance ``l_eff = sqrt(l^2 - y^2)`` from ``(x, z)``. The cosine rule in
     the triangle joint-elbow-(x, z) gives the angle ``alpha`` between the upper arm
     and the line to ``(x, z)``; knee-out is the solution on the outer side.
+
+    Parameters
+    ----------
+    robot : DeltaRobot
+        The robot.
+    pts : ndarray, shape (n, 3)
+        Platform positions in m (a batch).
+
+    Returns
+    -------
+    theta : ndarray, shape (n, 3)
+        Knee-out joint angles in rad (meaningless where the point is out of reach).
+    d_near, d_far : ndarray, shape (n, 3)
+        The nearest and farthest distances (m) from each platform joint to its elbow
+        circle: the point is reachable by arm i when ``d_near <= l <= d_far``.
     """
     L, l = robot.upper_arm, robot.forearm
-    x, y, z = _arm_frame(robot, pts)
+    x, y, z = arm_frame(robot, pts)
     rho = np.hypot(x, z)
     leff2 = l**2 - y**2
     with np.errstate(all="ignore"):
@@ -247,7 +287,7 @@ def ik(robot: DeltaRobot, p: ArrayLike, *, check_limits: bool = True) -> NDArray
             f"z = {1e3 * pts[k, 2]:.1f} mm",
             index=k,
         )
-    theta, d_near, d_far = _ik_raw(robot, pts)
+    theta, d_near, d_far = ik_unchecked(robot, pts)
     l = robot.forearm
     too_far = d_near - l  # > 0: the platform joint is beyond the forearm's reach
     too_near = l - d_far  # > 0: the forearm is too long to fold back to the point
@@ -294,8 +334,23 @@ def _check_limits(robot: DeltaRobot, theta: NDArray[np.float64], single: bool) -
         )
 
 
-def _sphere_centres(robot: DeltaRobot, th: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Elbows shifted by ``-r u_i``: the platform centre is at distance l from each."""
+def sphere_centres(robot: DeltaRobot, th: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The three sphere centres of :func:`fk` (chapter 4 shows them).
+
+    Each elbow shifted by ``-r u_i``: the platform centre is at distance ``l`` from each.
+
+    Parameters
+    ----------
+    robot : DeltaRobot
+        The robot.
+    th : ndarray, shape (n, 3)
+        Joint angles in rad (a batch: use ``theta[None]`` for one pose). No checks.
+
+    Returns
+    -------
+    ndarray, shape (n, 3, 3)
+        The centres in m: ``[k, i]`` is the centre of arm i for pose k.
+    """
     u = robot.arm_directions
     c = np.cos(th)[:, :, None]
     s = np.sin(th)[:, :, None]
@@ -303,15 +358,33 @@ def _sphere_centres(robot: DeltaRobot, th: NDArray[np.float64]) -> NDArray[np.fl
     return shift[None] + robot.upper_arm * (c * u[None] - s * _EZ)
 
 
-def _fk_raw(robot: DeltaRobot, th: NDArray[np.float64]):
-    """Both three-sphere intersections, computed through the circumcentre.
+def fk_unchecked(
+    robot: DeltaRobot, th: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Both three-sphere intersections, computed through the circumcentre, unchecked.
 
-    Returns ``(p_low, p_high, excess, sin2)``: the two solutions (n, 3); where they
-    do not exist, the positive amount (m) by which the circumradius exceeds ``l``; and
-    the squared sine of the angle between two sides of the triangle of centres
-    (zero when the three centres are in line).
+    The closed form inside :func:`fk` and :func:`fk_both` (chapter 4 shows it); they
+    add the input checks and the errors for poses with no solution.
+
+    Parameters
+    ----------
+    robot : DeltaRobot
+        The robot.
+    th : ndarray, shape (n, 3)
+        Joint angles in rad (a batch).
+
+    Returns
+    -------
+    p_low, p_high : ndarray, shape (n, 3)
+        The two solutions in m (below and above the plane of the centres).
+    excess : ndarray, shape (n,)
+        Where no solution exists, the positive amount (m) by which the circumradius
+        of the centres exceeds ``l`` (negative where solutions exist).
+    sin2 : ndarray, shape (n,)
+        The squared sine of the angle between two sides of the triangle of centres
+        (zero when the three centres are in line).
     """
-    c = _sphere_centres(robot, th)  # (n, 3, 3)
+    c = sphere_centres(robot, th)  # (n, 3, 3)
     a = c[:, 0] - c[:, 2]
     b = c[:, 1] - c[:, 2]
     axb = _cross(a, b)
@@ -377,7 +450,7 @@ def fk(robot: DeltaRobot, theta: ArrayLike, *, check_limits: bool = False) -> ND
     th, single = _as_points(theta, "theta")
     if check_limits:
         _check_limits(robot, th, single)
-    p_low, _, excess, sin2 = _fk_raw(robot, th)
+    p_low, _, excess, sin2 = fk_unchecked(robot, th)
     _raise_if_no_intersection(robot, th, excess, sin2, single)
     above = np.nonzero(p_low[:, 2] >= 0)[0]
     if above.size:
@@ -419,7 +492,7 @@ def _raise_if_no_intersection(robot, th, excess, sin2, single) -> None:
 
 
 def _farthest_arm(robot: DeltaRobot, th: NDArray[np.float64]) -> int:
-    c = _sphere_centres(robot, th[None])[0]
+    c = sphere_centres(robot, th[None])[0]
     centroid = c.mean(axis=0)
     return int(np.argmax(np.linalg.norm(c - centroid, axis=1))) + 1
 
@@ -446,12 +519,34 @@ def fk_both(robot: DeltaRobot, theta: ArrayLike) -> tuple[NDArray[np.float64], N
         If the spheres do not intersect.
     """
     th, single = _as_points(theta, "theta")
-    p_low, p_high, excess, sin2 = _fk_raw(robot, th)
+    p_low, p_high, excess, sin2 = fk_unchecked(robot, th)
     _raise_if_no_intersection(robot, th, excess, sin2, single)
     return _unbatch(p_low, single), _unbatch(p_high, single)
 
 
-def _jacobian_parts(robot: DeltaRobot, th: NDArray[np.float64], pts: NDArray[np.float64]):
+def jacobian_parts(
+    robot: DeltaRobot, th: NDArray[np.float64], pts: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The two factors of :func:`jacobian`: ``J_x p_dot = J_q theta_dot``.
+
+    Chapter 5 shows this function.
+
+    Parameters
+    ----------
+    robot : DeltaRobot
+        The robot.
+    th : ndarray, shape (n, 3)
+        Joint angles in rad (a batch).
+    pts : ndarray, shape (n, 3)
+        The platform positions (m) at those angles (from :func:`fk`). No checks.
+
+    Returns
+    -------
+    jx : ndarray, shape (n, 3, 3)
+        ``J_x``: row i is the forearm vector ``s_i`` (m).
+    jq : ndarray, shape (n, 3)
+        The diagonal of ``J_q``: ``s_i . dE_i/dtheta_i`` (m^2/rad).
+    """
     u = robot.arm_directions
     elbows = robot.base_joints[None] + robot.upper_arm * (
         np.cos(th)[:, :, None] * u[None] - np.sin(th)[:, :, None] * _EZ
@@ -495,7 +590,7 @@ def jacobian(robot: DeltaRobot, theta: ArrayLike) -> NDArray[np.float64]:
 def _jacobian_at(robot: DeltaRobot, th: NDArray[np.float64], pts: NDArray[np.float64],
                  single: bool = False) -> NDArray[np.float64]:
     """``J`` (n, 3, 3) at joint angles ``th`` whose platform positions ``pts`` are known."""
-    jx, jq = _jacobian_parts(robot, th, pts)
+    jx, jq = jacobian_parts(robot, th, pts)
     try:
         jac = np.linalg.solve(jx, np.einsum("ij,ni->nij", np.eye(3), jq))
     except np.linalg.LinAlgError:
@@ -531,7 +626,7 @@ def singularity_measures(robot: DeltaRobot, theta: ArrayLike) -> dict[str, NDArr
     """
     th, single = _as_points(theta, "theta")
     pts = np.atleast_2d(fk(robot, th))
-    jx, jq = _jacobian_parts(robot, th, pts)
+    jx, jq = jacobian_parts(robot, th, pts)
     serial = np.min(np.abs(jq), axis=1) / (robot.forearm * robot.upper_arm)
     parallel = np.abs(np.linalg.det(jx / robot.forearm))
     with np.errstate(all="ignore"):
@@ -565,7 +660,7 @@ def reachable(robot: DeltaRobot, p: ArrayLike, *, check_limits: bool = True) -> 
         True where :func:`ik` would succeed.
     """
     pts, single = _as_points(p, "p")
-    theta, d_near, d_far = _ik_raw(robot, pts)
+    theta, d_near, d_far = ik_unchecked(robot, pts)
     ok = np.all((d_near <= robot.forearm) & (d_far >= robot.forearm), axis=1)
     ok &= pts[:, 2] < 0
     if check_limits:
@@ -608,10 +703,10 @@ def sample_workspace(
     count = 0
     for _ in range(100):
         th = rng.uniform(robot.theta_min, robot.theta_max, size=(2 * n, 3))
-        p_low, _, excess, sin2 = _fk_raw(robot, th)
+        p_low, _, excess, sin2 = fk_unchecked(robot, th)
         ok = (excess < 0) & (sin2 > 1e-16) & (p_low[:, 2] < 0)
         # keep the working assembly: the knee-out branch that ik returns
-        th_back, _, _ = _ik_raw(robot, np.where(ok[:, None], p_low, [0.0, 0.0, -1.0]))
+        th_back, _, _ = ik_unchecked(robot, np.where(ok[:, None], p_low, [0.0, 0.0, -1.0]))
         ok &= np.all(np.abs(th_back - th) < 1e-6, axis=1)
         ps.append(p_low[ok])
         ths.append(th[ok])
