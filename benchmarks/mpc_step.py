@@ -50,7 +50,7 @@ from numpy.typing import NDArray
 
 from deltalib.mpc import LinearMPC
 from deltalib.paper import paper_model
-from deltalib.paper_mpc import DT, SCENARIOS, TORQUE_RATE_LIMIT, controller
+from deltalib.paper import DT, SCENARIOS, TORQUE_RATE_LIMIT, controller
 
 __all__ = [
     "CLARABEL_OPTIONS", "HORIZON", "TORQUE_LIMIT", "BareQP", "CvxpyParameterProblem",

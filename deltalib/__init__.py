@@ -28,15 +28,27 @@ from .kinematics import (
     singularity_measures,
 )
 from .linear import OperatingPoint, holding_torque, linearize, operating_point
-from .mpc import LinearMPC, MPCSolution, MPCSolverError, prediction_matrices
+from .mpc import (
+    KalmanFilter,
+    LinearMPC,
+    MPCSolution,
+    MPCSolverError,
+    pbh_unobservable_modes,
+    prediction_matrices,
+)
 from .robot import AZIMUTHS_DEG, DeltaRobot
 from .simulation import SimulationResult, simulate
+
+# Subpackages reached as dl.paper (the paper) and dl.exercises is imported on demand.
+from . import paper  # noqa: E402  (after the modules it uses)
 
 __version__ = "0.1.0"
 
 __all__ = [
+    "paper",
     "AZIMUTHS_DEG",
     "DeltaRobot",
+    "KalmanFilter",
     "LinearMPC",
     "MPCSolution",
     "MPCSolverError",
@@ -58,6 +70,7 @@ __all__ = [
     "mass_matrix",
     "nonlinear_plant",
     "operating_point",
+    "pbh_unobservable_modes",
     "platform_joints",
     "potential_energy",
     "prediction_matrices",

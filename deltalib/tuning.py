@@ -24,6 +24,7 @@ import control as ct
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .paper import controller, paper_model
 from .simulation import SimulationResult, simulate
 
 __all__ = [
@@ -349,8 +350,6 @@ def run_step(step_deg: ArrayLike, duration: float = 3.0, *,
     -------
     SimulationResult, or (SimulationResult, Recorder) if ``record``
     """
-    from .paper import controller, paper_model  # lazy, as in paper_mpc
-
     ref = _reference(step_deg)
     rec = Recorder(controller(**controller_kwargs))
     result = simulate(paper_model(), rec, ref, duration, input_disturbance=input_disturbance,

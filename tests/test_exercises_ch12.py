@@ -13,7 +13,7 @@ from deltalib.exercises import (
     check_tuning,
 )
 from deltalib.paper import paper_model
-from deltalib.paper_mpc import DISTURBANCE
+from deltalib.paper import DISTURBANCE
 
 
 # ------------------------------------------------------------------ limits checker

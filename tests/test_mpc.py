@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 
 from deltalib.mpc import LinearMPC, MPCSolverError, prediction_matrices
 from deltalib.paper import paper_model
-from deltalib.paper_mpc import DISTURBANCE, controller
+from deltalib.paper import DISTURBANCE, controller
 
 DT = 0.05
 

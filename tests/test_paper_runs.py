@@ -1,12 +1,12 @@
-"""The paper's three runs (Figures 4-6) with deltalib.paper_mpc: error bounds and limits."""
+"""The paper's three runs (Figures 4-6) with deltalib.paper: error bounds and limits."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from deltalib import paper_mpc
-from deltalib.paper_mpc import DISTURBANCE, SCENARIOS, controller, run, steady_state_error
+from deltalib import paper
+from deltalib.paper import DISTURBANCE, SCENARIOS, controller, run, steady_state_error
 
 CASES = [(name, d) for name in ("fig4", "fig5", "fig6") for d in (None, "constant")]
 
@@ -30,16 +30,16 @@ def test_steady_state_error_below_a_hundredth_of_a_degree(runs, name, disturbanc
 def test_limits_are_never_exceeded(runs, name, disturbance):
     res = runs[name, disturbance]
     tol = 1e-7
-    assert np.all(np.abs(res.u) <= paper_mpc.TORQUE_LIMIT + tol)
+    assert np.all(np.abs(res.u) <= paper.TORQUE_LIMIT + tol)
     moves = np.diff(np.vstack([np.zeros(3), res.u]), axis=0)  # from u = 0 before t = 0
-    assert np.all(np.abs(moves) <= paper_mpc.TORQUE_RATE_LIMIT + tol)
+    assert np.all(np.abs(moves) <= paper.TORQUE_RATE_LIMIT + tol)
 
 
 @pytest.mark.parametrize(("name", "disturbance"), CASES)
 def test_runs_follow_the_scenario(runs, name, disturbance):
     res = runs[name, disturbance]
     sc = SCENARIOS[name]
-    n = int(round(sc.duration / paper_mpc.DT)) + 1
+    n = int(round(sc.duration / paper.DT)) + 1
     assert res.t.shape == (n,) and res.y.shape == (n, 3) and res.u.shape == (n, 3)
     np.testing.assert_allclose(res.r[0], sc.values[0])
     np.testing.assert_allclose(res.r[-1], sc.values[-1])
@@ -59,7 +59,7 @@ def test_fig6_has_different_and_changing_references():
     res = run("fig6")
     # the reference changes at the switching times, and the joints follow each change
     for start, end in sc.segments():
-        k_end = int(round(end / paper_mpc.DT)) - 1
+        k_end = int(round(end / paper.DT)) - 1
         np.testing.assert_allclose(res.y[k_end], sc.reference(start), atol=0.01)
 
 
@@ -92,9 +92,9 @@ def test_cvxpy_backend_reproduces_fig6_with_disturbance():
 
 def test_controller_settings_and_overrides():
     c = controller()
-    assert (c.dt, c.horizon, c.control_horizon) == (paper_mpc.DT, 10, 2)
-    np.testing.assert_array_equal(c.u_max, paper_mpc.TORQUE_LIMIT)
-    np.testing.assert_array_equal(c.du_max, paper_mpc.TORQUE_RATE_LIMIT)
+    assert (c.dt, c.horizon, c.control_horizon) == (paper.DT, 10, 2)
+    np.testing.assert_array_equal(c.u_max, paper.TORQUE_LIMIT)
+    np.testing.assert_array_equal(c.du_max, paper.TORQUE_RATE_LIMIT)
     assert c.disturbance_model == "input"
     d = controller(horizon=20, disturbance_model="output", u_max=None, u_min=None)
     assert d.horizon == 20 and d.disturbance_model == "output"

@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 from deltalib.mpc import LinearMPC
 from deltalib.paper import paper_model
-from deltalib.paper_mpc import DISTURBANCE
+from deltalib.paper import DISTURBANCE
 from deltalib.simulation import SimulationResult, simulate
 from deltalib.tuning import ClippedLQR, Recorder, run_step, summarize_run, tuning_grid
 

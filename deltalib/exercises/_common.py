@@ -13,6 +13,8 @@ from typing import Any
 
 import numpy as np
 
+from ..robot import DeltaRobot
+
 __all__ = ["as_array", "call_student", "compare", "fail", "resolve_robot", "succeed"]
 
 
@@ -92,7 +94,6 @@ def resolve_robot(robot: Any) -> Any:
 
     Returns None (after printing what is wrong) if ``robot`` is not a DeltaRobot.
     """
-    from ..robot import DeltaRobot
 
     if robot is None:
         return DeltaRobot()

@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from .. import paper as _paper
 from ..mpc import LinearMPC, prediction_matrices
 from ._common import as_array, call_student, fail, succeed
 
@@ -150,7 +151,6 @@ def unconstrained_gain(mpc: LinearMPC) -> NDArray[np.float64]:
 @lru_cache(maxsize=1)
 def _gain_cases() -> tuple[tuple[str, LinearMPC], ...]:
     """Two controllers on the paper's model (built once; the gain ignores their state)."""
-    from .. import paper as _paper
 
     model = _paper.paper_model()
     return (

@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from .. import paper as _paper
 from ..metrics import result_metrics, settling_time
 from ._common import call_student, fail, succeed
 
@@ -157,7 +158,6 @@ def check_fig5_tuning(settings: Any) -> bool:
     bool
         True if the run meets every number of :data:`FIG5_SPEC`.
     """
-    from .. import paper as _paper
 
     units = {"settling_time": " s", "overshoot": " %", "peak_torque": " N m",
              "steady_state_error": " deg"}

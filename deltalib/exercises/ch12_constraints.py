@@ -22,8 +22,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .. import paper as _paper
-from .. import paper_mpc as _pmpc
+from ..mpc import MPCSolverError
 from ..simulation import SimulationResult
+from ..tuning import run_step, summarize_run
 from ._common import call_student, fail, succeed
 
 __all__ = [
@@ -74,13 +75,13 @@ class _Limits:
         self.u_max = np.broadcast_to(np.asarray(u_max, dtype=float), (3,)).copy()
         self.du_max = np.broadcast_to(np.asarray(du_max, dtype=float), (3,)).copy()
         self.u_nominal = np.zeros(3)
-        self.dt = _pmpc.DT
+        self.dt = _paper.DT
 
     def __repr__(self) -> str:
         return f"limits(u_min={self.u_min}, u_max={self.u_max}, du_max={self.du_max})"
 
 
-def _fake_result(u: NDArray, dt: float = _pmpc.DT) -> SimulationResult:
+def _fake_result(u: NDArray, dt: float = _paper.DT) -> SimulationResult:
     n = u.shape[0]
     t = np.arange(n) * dt
     z = np.zeros((n, 3))
@@ -94,7 +95,6 @@ def _limit_cases() -> list[tuple[str, SimulationResult, _Limits]]:
 
     Each made-up run breaks at most one limit, at one place.
     """
-    from ..tuning import run_step
 
     base = np.column_stack([np.linspace(0, 0.55, 12), np.linspace(0, -0.55, 12),
                             0.3 * np.sin(np.linspace(0, 3, 12))])
@@ -213,8 +213,6 @@ def check_tuning(controller_kwargs: Any) -> bool:
     -------
     bool
     """
-    from ..mpc import MPCSolverError
-    from ..tuning import run_step, summarize_run
 
     spec = TUNING_SPEC
     hint = ("try other horizon, control_horizon and rate_weight values, e.g. in the "
@@ -227,7 +225,7 @@ def check_tuning(controller_kwargs: Any) -> bool:
         return fail(f"the specification fixes {', '.join(bad)}; leave them out",
                     "the limits and the sample time are part of the problem, not of the "
                     "tuning")
-    p = controller_kwargs.get("horizon", _pmpc.HORIZON)
+    p = controller_kwargs.get("horizon", _paper.HORIZON)
     if not isinstance(p, (int, np.integer)) or not 1 <= int(p) <= 100:
         return fail(f"horizon should be a whole number of samples between 1 and 100, got "
                     f"{p!r}", hint)

@@ -20,6 +20,8 @@ import numpy as np
 from ..dynamics import gravity_torque, nonlinear_plant
 from ..kinematics import jacobian, sample_workspace
 from ..robot import DeltaRobot
+from ..robot_mpc import RobotMPC
+from ..simulation import simulate
 from ._common import call_student, compare, fail, resolve_robot, succeed
 
 __all__ = ["check_gravity_feedforward", "check_holding_torque_payload"]
@@ -109,8 +111,6 @@ def check_gravity_feedforward(func: Callable[[DeltaRobot, np.ndarray, np.ndarray
                        atol=1e-9, hint="tau = gravity_torque(robot, y) + u_mpc")
 
     # a short closed loop: the MPC's share from RobotMPC, the total from the student
-    from ..robot_mpc import RobotMPC
-    from ..simulation import simulate
 
     inner = RobotMPC(robot, "gravity", dt=0.01, horizon=20)
     errors: list[str] = []

@@ -6,8 +6,8 @@ three runs; it gives no sample time, horizons, weights or limits. :func:`control
 holds our choices (justified in its docstring), :func:`run` makes the runs, and
 :func:`steady_state_error` measures them.
 
-This module is re-exported by :mod:`deltalib.paper`; it imports ``deltalib.paper``
-only inside functions, so that there is no circular import.
+:mod:`deltalib.paper` re-exports everything here; this module imports the model from
+:mod:`deltalib.paper.model` (no cycle).
 """
 
 from __future__ import annotations
@@ -19,8 +19,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .mpc import LinearMPC
-from .simulation import SimulationResult, simulate
+from ..mpc import LinearMPC
+from ..simulation import SimulationResult, simulate
+from .model import paper_model
 
 __all__ = [
     "DT",
@@ -118,7 +119,7 @@ def controller(**overrides: Any) -> LinearMPC:
 
     The paper names the MPC Toolbox controller (Bemporad et al., 2000) and gives none
     of its settings. We keep the Toolbox's defaults wherever they work and say why we
-    change the rest (``deltalib/paper_mpc.py`` holds the numbers as constants):
+    change the rest (``deltalib/paper/scenarios.py`` holds the numbers as constants):
 
     * **Sample time** ``dt = 0.05`` s (:data:`DT`), which the Toolbox cannot default.
       The model has open-loop poles at ``+-3.41 rad/s`` (time constant 0.29 s) and
@@ -159,8 +160,6 @@ def controller(**overrides: Any) -> LinearMPC:
     -------
     LinearMPC
     """
-    from .paper import paper_model  # lazy: deltalib.paper imports this module
-
     settings: dict[str, Any] = {
         "dt": DT,
         "horizon": HORIZON,
@@ -226,8 +225,6 @@ def run(
     SimulationResult
         Angles ``y`` and references ``r`` in deg, torques ``u`` in N m.
     """
-    from .paper import paper_model  # lazy: deltalib.paper imports this module
-
     sc = _scenario(scenario)
     ctrl = controller(backend=backend, **overrides)
     reference = sc.values[0] if sc.constant else sc.reference

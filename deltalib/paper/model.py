@@ -404,23 +404,3 @@ def rounding_study(n: int = 2000, seed: int | None = 0) -> RoundingStudy:
         inertia_range=(float(runs[:, 0].min()), float(runs[:, 0].max())),
         stiffness_range=(float(runs[:, 1].min()), float(runs[:, 1].max())),
     )
-
-
-# ---------------------------------------------------------------------------------
-# The MPC of the paper's figures (controller() and run()) is added below this line.
-# ---------------------------------------------------------------------------------
-from .paper_mpc import (  # noqa: E402
-    CONTROL_HORIZON,
-    DISTURBANCE,
-    DT,
-    HORIZON,
-    SCENARIOS,
-    TORQUE_LIMIT,
-    TORQUE_RATE_LIMIT,
-    controller,
-    run,
-    steady_state_error,
-)
-
-__all__ += ["CONTROL_HORIZON", "DISTURBANCE", "DT", "HORIZON", "SCENARIOS", "TORQUE_LIMIT",
-            "TORQUE_RATE_LIMIT", "controller", "run", "steady_state_error"]
