@@ -5,5 +5,13 @@ the controller composing them); the public names are those below.
 """
 
 from .controller import LinearMPC, MPCSolution, MPCSolverError, prediction_matrices
+from .estimator import KalmanFilter, pbh_unobservable_modes
 
-__all__ = ["LinearMPC", "MPCSolution", "MPCSolverError", "prediction_matrices"]
+__all__ = [
+    "KalmanFilter",
+    "LinearMPC",
+    "MPCSolution",
+    "MPCSolverError",
+    "pbh_unobservable_modes",
+    "prediction_matrices",
+]
