@@ -20,3 +20,4 @@ from .ch12_constraints import *  # noqa: F403
 from .ch13_nonlinear import *  # noqa: F403
 from .ch14_tracking import *  # noqa: F403
 from .ch15_realtime import *  # noqa: F403
+from .ch18_estimator import *  # noqa: F403
