@@ -36,17 +36,47 @@ theta_dot`` (the platform's inertial force ``m_p p_ddot`` mapped to the joints b
 ``Jdot`` is computed exactly, not by finite differences, from the second time
 derivative of each closure constraint ``|s_i|^2 = l^2`` (``s_i = p + r u_i - E_i``,
 the forearm vector, ``E_i`` the elbow). See :func:`jacobian_derivative`.
+
+**One pose or many, and why one pose is written by hand.** Every function takes one
+pose (shape (3,)) or a batch (n, 3). The batched code is NumPy, and for a single pose
+its cost is the fixed overhead of its hundred-odd small NumPy calls: 110-180 us for
+:func:`forward_dynamics`, :func:`mass_matrix` or :func:`gravity_torque`, for a few
+hundred floating-point operations. A 1 kHz closed loop integrated with RK4 evaluates the
+dynamics of one pose 4000 times per simulated second (and the gravity compensation 1000
+times more), so that overhead alone made the loop slower than real time. A pose of shape
+(3,) therefore takes a hand-written path on Python floats and :mod:`math`
+(``_forward_one``, ``_mass_one`` and friends, on the kinematics of
+``deltalib.kinematics._kinematics_one``): the same formulas, 5-13 us, within 1.5x of
+the bare float arithmetic. It is plain Python, so it needs no compiler and reads like
+the formulas. Whatever it doubts (a pose with no solution or near one, near a parallel
+singularity, a mass matrix not safely positive definite, input that is not three finite
+numbers) goes to the batched code, which answers or raises: results agree to round-off
+(tested to 1e-12 with hypothesis) and the errors are the batched path's by
+construction. :func:`forward_dynamics`, :func:`mass_matrix`, :func:`gravity_torque`,
+:func:`coriolis`, :func:`inverse_dynamics` and :func:`nonlinear_plant` have it; the
+energies, :func:`platform_hessian`, :func:`jacobian_derivative` and
+:func:`gravity_stiffness` take the batched path for one pose too.
 """
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import control as ct
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .kinematics import _as_points, _jacobian_at, elbow_positions, fk, jacobian, platform_joints
+from .kinematics import (
+    _as_points,
+    _jacobian_at,
+    _kinematics_one,
+    _one_pose,
+    elbow_positions,
+    fk,
+    jacobian,
+    platform_joints,
+)
 from .robot import DeltaRobot
 
 __all__ = [
@@ -302,6 +332,178 @@ def jacobian_derivative(robot: DeltaRobot, theta: ArrayLike,
     return _out(np.einsum("najk,nk->naj", h, thd), single)
 
 
+# ---------------------------------------------------------------- one pose, by hand
+# Why by hand: see the module docstring. Each function below returns None where it has
+# any doubt, and the public function then runs the batched code.
+
+def _dynamics_constants(robot: DeltaRobot) -> tuple[float, float, float, float]:
+    """``(I_a, m_p, g K, m_p g)`` as floats (K the arm's first moment), once per robot.
+
+    Kept in the instance ``__dict__`` like the robot's cached properties (the robot is
+    immutable).
+    """
+    try:
+        return robot.__dict__["_lean_dynamics"]
+    except KeyError:
+        pass
+    mp, g = platform_mass(robot), float(robot.gravity)
+    consts = (arm_inertia(robot), mp, g * _arm_gravity_moment(robot), mp * g)
+    robot.__dict__["_lean_dynamics"] = consts
+    return consts
+
+
+def _lean_kin(robot: DeltaRobot, theta: Any) -> tuple | None:
+    """The one-pose kinematics of ``theta`` (see ``kinematics._kinematics_one``), or None."""
+    t = _one_pose(theta)
+    return None if t is None else _kinematics_one(robot, *t)
+
+
+def _jdot_thd_one(kin: tuple, w1: float, w2: float, w3: float) -> tuple[float, float, float]:
+    """``Jdot theta_dot = J_x^{-1} c`` for one pose, ``c_i = s_i . E_i'' thd_i^2 - |p_dot -
+    E_i' thd_i|^2`` (see :func:`jacobian_derivative`)."""
+    _, _, _, _, (d1, d2, d3), (q1, q2, q3), _, (j1, j2, j3), (e1, e2, e3) = kin
+    px = j1[0] * w1 + j2[0] * w2 + j3[0] * w3  # p_dot = J theta_dot
+    py = j1[1] * w1 + j2[1] * w2 + j3[1] * w3
+    pz = j1[2] * w1 + j2[2] * w2 + j3[2] * w3
+    x, y, z = px - d1[0] * w1, py - d1[1] * w1, pz - d1[2] * w1  # the forearm's velocity
+    k1 = e1 * (w1 * w1) - (x * x + y * y + z * z)
+    x, y, z = px - d2[0] * w2, py - d2[1] * w2, pz - d2[2] * w2
+    k2 = e2 * (w2 * w2) - (x * x + y * y + z * z)
+    x, y, z = px - d3[0] * w3, py - d3[1] * w3, pz - d3[2] * w3
+    k3 = e3 * (w3 * w3) - (x * x + y * y + z * z)
+    return (q1[0] * k1 + q2[0] * k2 + q3[0] * k3, q1[1] * k1 + q2[1] * k2 + q3[1] * k3,
+            q1[2] * k1 + q2[2] * k2 + q3[2] * k3)
+
+
+def _mass_one(ia: float, mp: float, jac: tuple) -> tuple[float, ...]:
+    """The six distinct entries ``(M11, M12, M13, M22, M23, M33)`` of ``I_a + m_p J^T J``."""
+    j1, j2, j3 = jac
+    return (ia + mp * (j1[0] * j1[0] + j1[1] * j1[1] + j1[2] * j1[2]),
+            mp * (j1[0] * j2[0] + j1[1] * j2[1] + j1[2] * j2[2]),
+            mp * (j1[0] * j3[0] + j1[1] * j3[1] + j1[2] * j3[2]),
+            ia + mp * (j2[0] * j2[0] + j2[1] * j2[1] + j2[2] * j2[2]),
+            mp * (j2[0] * j3[0] + j2[1] * j3[1] + j2[2] * j3[2]),
+            ia + mp * (j3[0] * j3[0] + j3[1] * j3[1] + j3[2] * j3[2]))
+
+
+def _jt(jac: tuple, x: float, y: float, z: float) -> tuple[float, float, float]:
+    """``J^T v`` for the Jacobian given by its columns."""
+    j1, j2, j3 = jac
+    return (j1[0] * x + j1[1] * y + j1[2] * z, j2[0] * x + j2[1] * y + j2[2] * z,
+            j3[0] * x + j3[1] * y + j3[2] * z)
+
+
+def _solve_spd(m: tuple[float, ...], r1: float, r2: float,
+               r3: float) -> tuple[float, float, float] | None:
+    """``M^{-1} r`` by Cholesky for ``M`` given as in :func:`_mass_one`; None unless ``M``
+    is safely positive definite (then the batched path decides)."""
+    m11, m12, m13, m22, m23, m33 = m
+    if not m11 > 0.0:
+        return None
+    l11 = math.sqrt(m11)
+    l21, l31 = m12 / l11, m13 / l11
+    d2 = m22 - l21 * l21
+    if not d2 > 1e-12 * m22:
+        return None
+    l22 = math.sqrt(d2)
+    l32 = (m23 - l31 * l21) / l22
+    d3 = m33 - l31 * l31 - l32 * l32
+    if not d3 > 1e-12 * m33:
+        return None
+    l33 = math.sqrt(d3)
+    y1 = r1 / l11
+    y2 = (r2 - l21 * y1) / l22
+    x3 = (r3 - l31 * y1 - l32 * y2) / l33 / l33
+    x2 = (y2 - l32 * x3) / l22
+    return (y1 - l21 * x2 - l31 * x3) / l11, x2, x3
+
+
+def _forward_one(robot: DeltaRobot, kin: tuple, w1: float, w2: float, w3: float, u1: float,
+                 u2: float, u3: float) -> tuple[float, float, float] | None:
+    """:func:`forward_dynamics` of one pose in floats (None: the batched path decides)."""
+    ia, mp, gk, mpg = _dynamics_constants(robot)
+    (c1, c2, c3), jac = kin[0], kin[7]
+    f1, f2, f3 = _jt(jac, *_jdot_thd_one(kin, w1, w2, w3))  # J^T Jdot thd
+    g1, g2, g3 = jac[0][2], jac[1][2], jac[2][2]  # the row J[2, :]
+    return _solve_spd(_mass_one(ia, mp, jac), u1 - mp * f1 + gk * c1 - mpg * g1,
+                      u2 - mp * f2 + gk * c2 - mpg * g2, u3 - mp * f3 + gk * c3 - mpg * g3)
+
+
+def _lean_forward(robot: DeltaRobot, theta: Any, theta_dot: Any, tau: Any) -> NDArray | None:
+    w, u = _one_pose(theta_dot), _one_pose(tau)
+    kin = None if w is None or u is None else _lean_kin(robot, theta)
+    acc = None if kin is None else _forward_one(robot, kin, *w, *u)
+    return None if acc is None else np.array(acc)
+
+
+def _lean_inverse(robot: DeltaRobot, theta: Any, theta_dot: Any,
+                  theta_ddot: Any) -> NDArray | None:
+    w, a = _one_pose(theta_dot), _one_pose(theta_ddot)
+    kin = None if w is None or a is None else _lean_kin(robot, theta)
+    if kin is None:
+        return None
+    ia, mp, gk, mpg = _dynamics_constants(robot)
+    (c1, c2, c3), (j1, j2, j3) = kin[0], kin[7]
+    a1, a2, a3 = a
+    x, y, z = _jdot_thd_one(kin, *w)
+    x += j1[0] * a1 + j2[0] * a2 + j3[0] * a3  # p_ddot = J thdd + Jdot thd
+    y += j1[1] * a1 + j2[1] * a2 + j3[1] * a3
+    z += j1[2] * a1 + j2[2] * a2 + j3[2] * a3
+    f1, f2, f3 = _jt(kin[7], x, y, z)
+    return np.array([ia * a1 + mp * f1 - gk * c1 + mpg * j1[2],
+                     ia * a2 + mp * f2 - gk * c2 + mpg * j2[2],
+                     ia * a3 + mp * f3 - gk * c3 + mpg * j3[2]])
+
+
+def _lean_mass(robot: DeltaRobot, theta: Any) -> NDArray | None:
+    kin = _lean_kin(robot, theta)
+    if kin is None:
+        return None
+    ia, mp, _, _ = _dynamics_constants(robot)
+    m11, m12, m13, m22, m23, m33 = _mass_one(ia, mp, kin[7])
+    return np.array([[m11, m12, m13], [m12, m22, m23], [m13, m23, m33]])
+
+
+def _lean_gravity(robot: DeltaRobot, theta: Any) -> NDArray | None:
+    kin = _lean_kin(robot, theta)
+    if kin is None:
+        return None
+    _, _, gk, mpg = _dynamics_constants(robot)
+    (c1, c2, c3), (j1, j2, j3) = kin[0], kin[7]
+    return np.array([mpg * j1[2] - gk * c1, mpg * j2[2] - gk * c2, mpg * j3[2] - gk * c3])
+
+
+def _lean_coriolis(robot: DeltaRobot, theta: Any, theta_dot: Any) -> NDArray | None:
+    """``P = m_p J^T Jdot``, ``Jdot = J_x^{-1} D`` with ``D[i, j] = d_ij (s_i . E_i'')
+    thd_i - (J e_j - d_ij E_i') . (p_dot - E_i' thd_i)`` (``platform_hessian_parts``
+    contracted with ``thd``)."""
+    w = _one_pose(theta_dot)
+    kin = None if w is None else _lean_kin(robot, theta)
+    if kin is None:
+        return None
+    _, mp, _, _ = _dynamics_constants(robot)
+    de, q, jac, sdd = kin[4], kin[5], kin[7], kin[8]
+    j1, j2, j3 = jac
+    pd = tuple(j1[a] * w[0] + j2[a] * w[1] + j3[a] * w[2] for a in range(3))
+    jdot = []  # columns of Jdot
+    for j in range(3):
+        col = [0.0, 0.0, 0.0]
+        for i in range(3):
+            d, wi = de[i], w[i]
+            v = (pd[0] - d[0] * wi, pd[1] - d[1] * wi, pd[2] - d[2] * wi)
+            g = jac[j]
+            dij = -(g[0] * v[0] + g[1] * v[1] + g[2] * v[2])
+            if i == j:
+                dij += sdd[i] * wi + (d[0] * v[0] + d[1] * v[1] + d[2] * v[2])
+            qi = q[i]
+            col[0] += qi[0] * dij
+            col[1] += qi[1] * dij
+            col[2] += qi[2] * dij
+        jdot.append(col)
+    return np.array([[mp * (jac[r][0] * jdot[c][0] + jac[r][1] * jdot[c][1]
+                            + jac[r][2] * jdot[c][2]) for c in range(3)] for r in range(3)])
+
+
 # ---------------------------------------------------------------- equation (14)
 def mass_matrix(robot: DeltaRobot, theta: ArrayLike) -> NDArray[np.float64]:
     """Joint-space mass matrix ``M(theta) = I_a + m_p J^T J``.
@@ -333,6 +535,9 @@ def mass_matrix(robot: DeltaRobot, theta: ArrayLike) -> NDArray[np.float64]:
     >>> bool(np.allclose(M, M.T))
     True
     """
+    m = _lean_mass(robot, theta)  # one pose: by hand (see _dynamics_constants)
+    if m is not None:
+        return m
     th, single = _as_joint(theta, "theta")
     jac = _jac(robot, th)
     m = arm_inertia(robot) * np.eye(3) + platform_mass(robot) * np.einsum(
@@ -362,6 +567,9 @@ def coriolis(robot: DeltaRobot, theta: ArrayLike, theta_dot: ArrayLike) -> NDArr
     ndarray, shape (3, 3) or (n, 3, 3)
         ``P`` in kg m^2/s (``P @ theta_dot`` in N m).
     """
+    p = _lean_coriolis(robot, theta, theta_dot)  # one pose: by hand
+    if p is not None:
+        return p
     th, thd, single = _pair(theta, theta_dot, "theta_dot")
     _, jac, s, de, dde = _kin(robot, th)
     jdot = np.einsum("najk,nk->naj", platform_hessian_parts(jac, s, de, dde), thd)
@@ -387,6 +595,9 @@ def gravity_torque(robot: DeltaRobot, theta: ArrayLike) -> NDArray[np.float64]:
     ndarray, shape (3,) or (n, 3)
         ``Gamma`` in N m.
     """
+    gam = _lean_gravity(robot, theta)  # one pose: by hand
+    if gam is not None:
+        return gam
     th, single = _as_joint(theta, "theta")
     jac = _jac(robot, th)
     g = robot.gravity
@@ -507,6 +718,9 @@ def inverse_dynamics(robot: DeltaRobot, theta: ArrayLike, theta_dot: ArrayLike,
     ndarray, shape (3,) or (n, 3)
         ``tau`` in N m.
     """
+    tau = _lean_inverse(robot, theta, theta_dot, theta_ddot)  # one pose: by hand
+    if tau is not None:
+        return tau
     th, thd, single = _pair(theta, theta_dot, "theta_dot")
     _, thdd, _ = _pair(theta, theta_ddot, "theta_ddot")
     _, jac, s, de, dde = _kin(robot, th)
@@ -543,6 +757,9 @@ def forward_dynamics(robot: DeltaRobot, theta: ArrayLike, theta_dot: ArrayLike,
         (:class:`~deltalib.kinematics.UnreachableError`: the simulated robot has left the
         region where its forearms can be closed).
     """
+    thdd = _lean_forward(robot, theta, theta_dot, tau)  # one pose: by hand
+    if thdd is not None:
+        return thdd
     th, thd, single = _pair(theta, theta_dot, "theta_dot")
     _, tq, _ = _pair(theta, tau, "tau")
     _, jac, s, de, dde = _kin(robot, th)
@@ -600,6 +817,17 @@ def nonlinear_plant(robot: DeltaRobot, name: str = "delta_robot") -> ct.Nonlinea
 
     def updfcn(t: float, x: NDArray[np.float64], u: NDArray[np.float64],
                params: dict | None) -> NDArray[np.float64]:
+        # the integrators call this with float arrays of shapes (6,) and (3,): straight to
+        # the one-pose path (what forward_dynamics does for one pose, minus its checks)
+        if (type(x) is np.ndarray and type(u) is np.ndarray and x.dtype == np.float64
+                and u.dtype == np.float64 and x.shape == (6,) and u.shape == (3,)):
+            t1, t2, t3, w1, w2, w3 = x.tolist()
+            u1, u2, u3 = u.tolist()
+            if math.isfinite(t1 + t2 + t3 + w1 + w2 + w3 + u1 + u2 + u3):
+                kin = _kinematics_one(robot, t1, t2, t3)
+                acc = None if kin is None else _forward_one(robot, kin, w1, w2, w3, u1, u2, u3)
+                if acc is not None:
+                    return np.array((w1, w2, w3, *acc))
         x = np.asarray(x, dtype=float)
         return np.concatenate([x[3:], forward_dynamics(robot, x[:3], x[3:], u)])
 

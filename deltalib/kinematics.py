@@ -10,6 +10,17 @@ Conventions are those of :mod:`deltalib.robot`. Each arm ``i`` closes the loop
 with ``R = base_radius``, ``r = platform_radius``, ``L = upper_arm``, ``l = forearm``.
 Every function accepts one point (shape (3,)) or many (shape (n, 3)) and returns the
 same leading shape.
+
+**One pose or many.** The functions are written for batches, with NumPy. For one pose
+that code costs its fixed per-call overhead (some 60 NumPy calls of about 1 us each,
+60-90 us for ``fk`` or ``jacobian``, against some 200 floating-point operations), and a
+1 kHz simulation asks for single poses thousands of times per second. So :func:`fk` and
+:func:`jacobian` give a pose of shape (3,) to a hand-written path on Python floats and
+:mod:`math` (``_kinematics_one``: the same formulas, line for line; about 2 and 5 us).
+Whatever that path doubts (a pose with no solution or near one, near a parallel
+singularity, input that is not three finite numbers) goes to the batched code, which
+answers or raises: the results agree to round-off (tested to 1e-12) and the errors are
+the same by construction. Batches of poses keep the NumPy path.
 """
 
 from __future__ import annotations
@@ -93,7 +104,10 @@ def _as_point(x: ArrayLike, what: str, meaning: str = "one value per joint",
         raise ValueError(f"{what} must be {meaning}: numbers of shape (3,), got {x!r}") from exc
     if arr.shape != (3,):
         raise ValueError(f"{what} must have shape (3,) ({meaning}), got shape {arr.shape}")
-    if not np.all(np.isfinite(arr)):
+    # a finite sum means three finite numbers (an overflow falls through to np.isfinite);
+    # per call in a 1 kHz loop this is 0.2 us against 2 us for np.all(np.isfinite(arr))
+    a, b, c = arr.tolist()
+    if not math.isfinite(a + b + c) and not np.all(np.isfinite(arr)):
         raise ValueError(f"{what} must be finite (no NaN or inf), got {arr}")
     return arr
 
@@ -447,6 +461,9 @@ def fk(robot: DeltaRobot, theta: ArrayLike, *, check_limits: bool = False) -> ND
     --------
     fk_both : both intersections.
     """
+    p = _lean_fk(robot, theta, check_limits)  # one pose: by hand (see _one_pose)
+    if p is not None:
+        return p
     th, single = _as_points(theta, "theta")
     if check_limits:
         _check_limits(robot, th, single)
@@ -583,6 +600,9 @@ def jacobian(robot: DeltaRobot, theta: ArrayLike) -> NDArray[np.float64]:
         If ``fk`` has no solution at ``theta``, or at a parallel (type II)
         singularity, where ``J_x`` is singular.
     """
+    jac = _lean_jacobian(robot, theta)  # one pose: by hand (see _one_pose)
+    if jac is not None:
+        return jac
     th, single = _as_points(theta, "theta")
     return _unbatch(_jacobian_at(robot, th, np.atleast_2d(fk(robot, th)), single), single)
 
@@ -603,6 +623,173 @@ def _jacobian_at(robot: DeltaRobot, th: NDArray[np.float64], pts: NDArray[np.flo
             index=k,
         ) from None
     return jac
+
+
+# ---------------------------------------------------------------- one pose, by hand
+# Why by hand: see "One pose or many" in the module docstring. The functions below are
+# the batched formulas above written out on Python floats for one pose; each returns None
+# where it has any doubt, and the public function then runs the batched code.
+# tests/test_kinematics.py and tests/test_dynamics.py check both paths agree to 1e-12.
+
+#: Below this |det J_x| / l^3 (a normalised parallel-singularity measure; the joint-limited
+#: workspaces of the presets stay above 0.03) the one-pose path leaves the pose to the
+#: batched code, whose LAPACK solve decides what is singular.
+_LEAN_PARALLEL_MIN = 1e-6
+
+
+def _one_pose(x: Any) -> tuple[float, float, float] | None:
+    """The three floats of one finite triple of shape (3,), or None for anything else."""
+    if type(x) is np.ndarray and x.dtype == np.float64:
+        if x.shape != (3,):
+            return None
+        a, b, c = x.tolist()
+    else:
+        try:
+            arr = np.asarray(x, dtype=float)
+        except (TypeError, ValueError):
+            return None
+        if arr.shape != (3,):
+            return None
+        a, b, c = arr.tolist()
+    # finite sum => all three finite (an overflow only sends the pose to the batched path)
+    return (a, b, c) if math.isfinite(a + b + c) else None
+
+
+def _lean_constants(robot: DeltaRobot) -> tuple[float, ...]:
+    """The robot's numbers as floats for the one-pose path, computed once per robot.
+
+    Kept in the instance ``__dict__`` beside the robot's cached properties (the robot is
+    immutable, and :meth:`DeltaRobot.replace` makes a new one).
+    """
+    try:
+        return robot.__dict__["_lean_kinematics"]
+    except KeyError:
+        pass
+    u = robot.arm_directions
+    shift = (robot.base_radius - robot.platform_radius) * u  # as in sphere_centres
+    ring = robot.platform_radius * u  # as in jacobian_parts
+    base = robot.base_joints
+    consts = (*u[:, 0].tolist(), *u[:, 1].tolist(), *shift[:, 0].tolist(),
+              *shift[:, 1].tolist(), *base[:, 0].tolist(), *base[:, 1].tolist(),
+              *ring[:, 0].tolist(), *ring[:, 1].tolist(), float(robot.upper_arm),
+              float(robot.forearm))
+    robot.__dict__["_lean_kinematics"] = consts
+    return consts
+
+
+def _fk_one(k: tuple[float, ...], c1: float, c2: float, c3: float, s1: float, s2: float,
+            s3: float) -> tuple[float, float, float] | None:
+    """:func:`fk_unchecked` and the checks of :func:`fk` for one pose, in floats.
+
+    ``k`` from :func:`_lean_constants`, ``c_i, s_i`` the cosines and sines of the angles.
+    None where fk raises, or nearly would (those poses go to the batched path).
+    """
+    ux0, ux1, ux2, uy0, uy1, uy2, hx0, hx1, hx2, hy0, hy1, hy2 = k[:12]
+    L, l = k[24], k[25]
+    # the sphere centres (R - r) u_i + L (cos theta_i u_i - sin theta_i e_z)
+    x0, y0, z0 = hx0 + L * (c1 * ux0), hy0 + L * (c1 * uy0), -(L * s1)
+    x1, y1, z1 = hx1 + L * (c2 * ux1), hy1 + L * (c2 * uy1), -(L * s2)
+    x2, y2, z2 = hx2 + L * (c3 * ux2), hy2 + L * (c3 * uy2), -(L * s3)
+    ax, ay, az = x0 - x2, y0 - y2, z0 - z2
+    bx, by, bz = x1 - x2, y1 - y2, z1 - z2
+    nx, ny, nz = ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx  # a x b
+    n2 = nx * nx + ny * ny + nz * nz
+    aa = ax * ax + ay * ay + az * az
+    bb = bx * bx + by * by + bz * bz
+    if not n2 > 2e-16 * (aa * bb):  # centres (nearly) in line: fk raises
+        return None
+    # circumcentre, relative to centre 2: (|a|^2 b x (a x b) + |b|^2 (a x b) x a) / 2|a x b|^2
+    f = 2 * n2
+    rx = (aa * (by * nz - bz * ny) + bb * (ny * az - nz * ay)) / f
+    ry = (aa * (bz * nx - bx * nz) + bb * (nz * ax - nx * az)) / f
+    rz = (aa * (bx * ny - by * nx) + bb * (nx * ay - ny * ax)) / f
+    h2 = l * l - (rx * rx + ry * ry + rz * rz)
+    if not h2 > 1e-12 * (l * l):  # the forearms cannot meet (or barely): fk raises
+        return None
+    sn = math.sqrt(n2)
+    if nz < 0:  # the normal points up
+        sn = -sn
+    h = math.sqrt(h2)
+    pz = (z2 + rz) - h * (nz / sn)
+    if not pz < -1e-12 * l:  # above the base plane: fk raises
+        return None
+    return (x2 + rx) - h * (nx / sn), (y2 + ry) - h * (ny / sn), pz
+
+
+def _kinematics_one(robot: DeltaRobot, t1: float, t2: float, t3: float) -> tuple | None:
+    """Everything the one-pose dynamics needs, in floats, or None (batched path).
+
+    Returns ``(cos, sin, p, s, de, q, jq, J, sdd)``: ``cos`` and ``sin`` of the three
+    angles, the platform position ``p``, the forearm vectors ``s_i`` (rows of ``J_x``),
+    the elbow derivatives ``de_i = dE_i/dtheta_i``, the columns ``q_i`` of ``J_x^{-1}``,
+    the diagonal ``jq`` of ``J_q``, the columns ``J[:, i] = q_i jq_i`` of the Jacobian and
+    ``sdd_i = s_i . d2E_i/dtheta_i^2``: the quantities of :func:`fk`,
+    :func:`jacobian_parts` and the dynamics' ``_kin``, each a tuple of floats (vectors as
+    3-tuples).
+    """
+    k = _lean_constants(robot)
+    c1, c2, c3 = math.cos(t1), math.cos(t2), math.cos(t3)
+    s1, s2, s3 = math.sin(t1), math.sin(t2), math.sin(t3)
+    p = _fk_one(k, c1, c2, c3, s1, s2, s3)
+    if p is None:
+        return None
+    px, py, pz = p
+    ux0, ux1, ux2, uy0, uy1, uy2 = k[:6]
+    ex0, ex1, ex2, ey0, ey1, ey2, rx0, rx1, rx2, ry0, ry1, ry2, L, l = k[12:]
+    # forearm vectors s_i = p + r u_i - E_i, E_i = R u_i + L (cos u_i - sin e_z)
+    a = ((px + rx0) - (ex0 + L * (c1 * ux0)), (py + ry0) - (ey0 + L * (c1 * uy0)), pz + L * s1)
+    b = ((px + rx1) - (ex1 + L * (c2 * ux1)), (py + ry1) - (ey1 + L * (c2 * uy1)), pz + L * s2)
+    c = ((px + rx2) - (ex2 + L * (c3 * ux2)), (py + ry2) - (ey2 + L * (c3 * uy2)), pz + L * s3)
+    # dE_i/dtheta_i = L (-sin u_i - cos e_z)
+    d1 = (L * (-s1 * ux0), L * (-s1 * uy0), -(L * c1))
+    d2 = (L * (-s2 * ux1), L * (-s2 * uy1), -(L * c2))
+    d3 = (L * (-s3 * ux2), L * (-s3 * uy2), -(L * c3))
+    jq1 = a[0] * d1[0] + a[1] * d1[1] + a[2] * d1[2]
+    jq2 = b[0] * d2[0] + b[1] * d2[1] + b[2] * d2[2]
+    jq3 = c[0] * d3[0] + c[1] * d3[1] + c[2] * d3[2]
+    # J_x^{-1} = [b x c, c x a, a x b] / det (columns), det = a . (b x c)
+    bc = (b[1] * c[2] - b[2] * c[1], b[2] * c[0] - b[0] * c[2], b[0] * c[1] - b[1] * c[0])
+    ca = (c[1] * a[2] - c[2] * a[1], c[2] * a[0] - c[0] * a[2], c[0] * a[1] - c[1] * a[0])
+    ab = (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+    det = a[0] * bc[0] + a[1] * bc[1] + a[2] * bc[2]
+    if not abs(det) > _LEAN_PARALLEL_MIN * (l * l * l):  # at or near a parallel singularity
+        return None
+    q1 = (bc[0] / det, bc[1] / det, bc[2] / det)
+    q2 = (ca[0] / det, ca[1] / det, ca[2] / det)
+    q3 = (ab[0] / det, ab[1] / det, ab[2] / det)
+    jac = ((q1[0] * jq1, q1[1] * jq1, q1[2] * jq1), (q2[0] * jq2, q2[1] * jq2, q2[2] * jq2),
+           (q3[0] * jq3, q3[1] * jq3, q3[2] * jq3))
+    # s_i . d2E_i/dtheta_i^2, with d2E_i/dtheta_i^2 = L (-cos u_i + sin e_z)
+    sdd = (a[0] * (L * (-c1 * ux0)) + a[1] * (L * (-c1 * uy0)) + a[2] * (L * s1),
+           b[0] * (L * (-c2 * ux1)) + b[1] * (L * (-c2 * uy1)) + b[2] * (L * s2),
+           c[0] * (L * (-c3 * ux2)) + c[1] * (L * (-c3 * uy2)) + c[2] * (L * s3))
+    return ((c1, c2, c3), (s1, s2, s3), p, (a, b, c), (d1, d2, d3), (q1, q2, q3),
+            (jq1, jq2, jq3), jac, sdd)
+
+
+def _lean_fk(robot: DeltaRobot, theta: Any, check_limits: bool) -> NDArray[np.float64] | None:
+    """:func:`fk` of one pose of shape (3,) by hand, or None (the batched path decides)."""
+    t = _one_pose(theta)
+    if t is None:
+        return None
+    t1, t2, t3 = t
+    if check_limits:
+        lo, hi = robot.theta_min, robot.theta_max
+        if not (lo < t1 < hi and lo < t2 < hi and lo < t3 < hi):
+            return None
+    p = _fk_one(_lean_constants(robot), math.cos(t1), math.cos(t2), math.cos(t3),
+                math.sin(t1), math.sin(t2), math.sin(t3))
+    return None if p is None else np.array(p)
+
+
+def _lean_jacobian(robot: DeltaRobot, theta: Any) -> NDArray[np.float64] | None:
+    """:func:`jacobian` of one pose of shape (3,) by hand, or None (the batched path)."""
+    t = _one_pose(theta)
+    kin = None if t is None else _kinematics_one(robot, *t)
+    if kin is None:
+        return None
+    j1, j2, j3 = kin[7]  # columns
+    return np.array([[j1[0], j2[0], j3[0]], [j1[1], j2[1], j3[1]], [j1[2], j2[2], j3[2]]])
 
 
 def singularity_measures(robot: DeltaRobot, theta: ArrayLike) -> dict[str, NDArray[np.float64]]:

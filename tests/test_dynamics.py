@@ -6,11 +6,13 @@ import functools
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
-from deltalib import DeltaRobot, jacobian, sample_workspace
+import deltalib.dynamics as dyn
+import deltalib.kinematics as kin
+from deltalib import DeltaRobot, UnreachableError, fk, ik, jacobian, sample_workspace
 from deltalib.dynamics import (
     arm_inertia,
     coriolis,
@@ -292,3 +294,130 @@ def test_parallel_singularity_is_a_clear_value_error(monkeypatch):
                  lambda: dyn.gravity_torque(robot, np.stack([theta, theta]))):
         with pytest.raises(ValueError, match="singularity"):
             call()
+
+
+# ------------------------------------------------------------ the one-pose path
+# One pose of shape (3,) takes a hand-written path on Python floats; a batch (n, 3) takes
+# the NumPy code. The same pose as a batch of one, theta[None], is the reference.
+@st.composite
+def reachable_poses(draw):
+    """A robot (a preset, maybe carrying a payload) and random joint angles it can take:
+    uniform within the joint limits, kept when fk has a solution on the knee-out branch."""
+    robot = _robot(draw(st.sampled_from(PRESETS)))
+    payload = draw(st.sampled_from([0.0, 0.0, 0.7, 2.5]))
+    if payload:
+        robot = robot.with_payload(payload)
+    theta = np.array(draw(st.lists(st.floats(robot.theta_min, robot.theta_max),
+                                   min_size=3, max_size=3)))
+    try:
+        back = ik(robot, fk(robot, theta[None])[0])
+    except UnreachableError:
+        back = np.full(3, np.nan)
+    assume(np.allclose(back, theta, rtol=0, atol=1e-6))
+    return robot, theta
+
+
+fast_rates = st.lists(st.floats(-6.0, 6.0), min_size=3, max_size=3).map(np.array)
+
+
+def _same(one, batch):
+    """The one-pose result equals the batch-of-one result to 1e-12 of its size."""
+    batch = batch[0]
+    scale = max(float(np.abs(batch).max()), 1e-300)
+    assert one.shape == batch.shape
+    np.testing.assert_allclose(one, batch, rtol=1e-12, atol=1e-12 * scale)
+
+
+@settings(max_examples=300, deadline=None)
+@given(reachable_poses(), fast_rates, fast_rates, fast_rates)
+def test_one_pose_path_agrees_with_the_batched_path(case, thd, x, thdd):
+    robot, theta = case
+    tau = robot.torque_limit * x / 6
+    assert kin._kinematics_one(robot, *theta) is not None  # the hand-written path is taken
+    b = (theta[None], thd[None], tau[None], thdd[None])
+    _same(fk(robot, theta), fk(robot, b[0]))
+    _same(jacobian(robot, theta), jacobian(robot, b[0]))
+    _same(mass_matrix(robot, theta), mass_matrix(robot, b[0]))
+    _same(gravity_torque(robot, theta), gravity_torque(robot, b[0]))
+    _same(coriolis(robot, theta, thd), coriolis(robot, b[0], b[1]))
+    _same(forward_dynamics(robot, theta, thd, tau), forward_dynamics(robot, *b[:3]))
+    _same(inverse_dynamics(robot, theta, thd, thdd), inverse_dynamics(robot, b[0], b[1], b[3]))
+    plant = nonlinear_plant(robot)
+    _same(plant.dynamics(0.0, np.r_[theta, thd], tau),
+          np.c_[b[1], forward_dynamics(robot, *b[:3])])
+
+
+def test_one_pose_path_accepts_what_the_batched_path_accepts():
+    """Lists, tuples, integer arrays and numeric strings are numbers of shape (3,) too."""
+    robot = DeltaRobot()
+    for theta in ([0.5, 0.4, 0.6], (0.5, 0.4, 0.6), np.array([1, 0, 1]), ["0.5", "0.4", "0.6"]):
+        ref = np.asarray(theta, dtype=float)[None]
+        _same(mass_matrix(robot, theta), mass_matrix(robot, ref))
+        _same(forward_dynamics(robot, theta, [0.1, 0, 0], (1, 2, 3)),
+              forward_dynamics(robot, ref, [[0.1, 0, 0]], [[1, 2, 3]]))
+
+
+def _error(call):
+    try:
+        call()
+    except Exception as exc:  # noqa: BLE001 - the error itself is what is compared
+        return type(exc), str(exc)
+    return None
+
+
+_SHORT = DeltaRobot(base_radius=0.15, platform_radius=0.04, upper_arm=0.25, forearm=0.37)
+_NEAR_SINGULAR = np.array([2.02639499, 1.30326403, 2.026395])  # J of order 1e7 there
+_BAD_CALLS = {
+    "short theta": lambda: mass_matrix(DeltaRobot(), [0.1, 0.2]),
+    "NaN": lambda: gravity_torque(DeltaRobot(), [0.1, np.nan, 0.2]),
+    "inf torque": lambda: forward_dynamics(DeltaRobot(), [0.1, 0.2, 0.3], [0.0] * 3,
+                                           [np.inf, 0, 0]),
+    "short rates": lambda: coriolis(DeltaRobot(), [0.1, 0.2, 0.3], [0.0, 0.0]),
+    "text": lambda: inverse_dynamics(DeltaRobot(), [0.1, 0.2, 0.3], [0.0] * 3, "abc"),
+    "complex": lambda: mass_matrix(DeltaRobot(), [1j, 0, 0]),
+    "batch rates": lambda: coriolis(DeltaRobot(), [0.1, 0.2, 0.3], np.zeros((1, 3))),
+    "forearms cannot meet": lambda: forward_dynamics(
+        _SHORT, np.radians([49.3, -82.9, -165.2]), np.zeros(3), np.zeros(3)),
+    "nearly in line": lambda: gravity_torque(_SHORT, [0.72498604, -0.73087548, 3.12406216]),
+    "above the base": lambda: inverse_dynamics(
+        _SHORT, np.radians([-72.1, -27.8, -169.8]), np.zeros(3), np.zeros(3)),
+    "fk above the base": lambda: fk(_SHORT, np.radians([-72.1, -27.8, -169.8])),
+    "jacobian cannot meet": lambda: jacobian(_SHORT, np.radians([49.3, -82.9, -165.2])),
+    "fk joint limit": lambda: fk(DeltaRobot(), np.radians([95.0, 40.0, 40.0]),
+                                 check_limits=True),
+    "plant out of reach": lambda: nonlinear_plant(_SHORT).dynamics(
+        0.0, np.r_[np.radians([49.3, -82.9, -165.2]), np.zeros(3)], np.zeros(3)),
+    # not errors: at the edge of the hand-written path the batched one answers
+    "near a singularity": lambda: forward_dynamics(DeltaRobot(), _NEAR_SINGULAR, np.zeros(3),
+                                                   np.zeros(3)),
+    "at the joint limit": lambda: fk(DeltaRobot(), np.radians([90.0, 40.0, 40.0]),
+                                     check_limits=True),
+}
+
+
+@pytest.mark.parametrize("name", sorted(_BAD_CALLS))
+def test_one_pose_errors_are_the_batched_errors(name, monkeypatch):
+    """Each call gives the same outcome (the same error type and message, or the same
+    result) with the hand-written path and with every pose sent to the batched code."""
+    call = _BAD_CALLS[name]
+    outcome = _error(call)
+    try:
+        result = call()
+    except Exception:  # noqa: BLE001
+        result = None
+    monkeypatch.setattr(kin, "_one_pose", lambda x: None)
+    monkeypatch.setattr(dyn, "_one_pose", lambda x: None)
+    monkeypatch.setattr(dyn, "_kinematics_one", lambda *a: None)
+    assert _error(call) == outcome
+    if outcome is None:
+        np.testing.assert_array_equal(result, call())
+    else:
+        assert issubclass(outcome[0], ValueError)
+
+
+def test_one_pose_path_steps_aside_near_a_parallel_singularity():
+    """Where J_x is nearly singular the batched path (LAPACK) decides: same numbers."""
+    robot = DeltaRobot()
+    assert kin._kinematics_one(robot, *_NEAR_SINGULAR) is None
+    np.testing.assert_array_equal(mass_matrix(robot, _NEAR_SINGULAR),
+                                  mass_matrix(robot, _NEAR_SINGULAR[None])[0])

@@ -154,7 +154,9 @@ def test_vectorised_calls_equal_row_by_row_calls(name):
     p, theta = SAMPLES[name]
     p, theta = p[:25], theta[:25]
     np.testing.assert_array_equal(ik(robot, p), np.array([ik(robot, row) for row in p]))
-    np.testing.assert_array_equal(fk(robot, theta), np.array([fk(robot, row) for row in theta]))
+    # one pose takes the hand-written path (same formulas on floats): equal to round-off
+    np.testing.assert_allclose(fk(robot, theta), np.array([fk(robot, row) for row in theta]),
+                               rtol=0, atol=1e-15)
     np.testing.assert_allclose(jacobian(robot, theta),
                                np.array([jacobian(robot, row) for row in theta]), atol=1e-14)
     np.testing.assert_array_equal(dl.elbow_positions(robot, theta),
@@ -298,3 +300,26 @@ def test_fk_reports_forearms_that_cannot_meet():
 def test_bad_inputs_raise_value_error(func, bad, message):
     with pytest.raises(ValueError, match=message):
         func(DeltaRobot(), bad)
+
+
+# ------------------------------------------------------------ the one-pose path
+@settings(max_examples=200, deadline=None)
+@given(workspace_pose())
+def test_one_pose_fk_and_jacobian_agree_with_a_batch_of_one(case):
+    """A pose of shape (3,) takes the hand-written float path; (1, 3) the NumPy one."""
+    robot, p, theta = case
+    np.testing.assert_allclose(fk(robot, theta), fk(robot, theta[None])[0], rtol=0, atol=1e-15)
+    j1, jb = jacobian(robot, theta), jacobian(robot, theta[None])[0]
+    np.testing.assert_allclose(j1, jb, rtol=0, atol=1e-12 * np.abs(jb).max())
+    np.testing.assert_allclose(fk(robot, list(theta), check_limits=True), p, atol=1e-12)
+
+
+def test_one_triple_checks_take_the_cheap_path_and_keep_their_messages():
+    from deltalib.kinematics import _as_point, _one_pose
+
+    assert _one_pose(np.array([1e308, 1e308, 0.0])) is None  # overflow: the batched path
+    np.testing.assert_array_equal(_as_point([1e308, 1e308, 0.0], "theta"), [1e308, 1e308, 0])
+    for bad in ([0.0, np.nan, 1.0], [np.inf, -np.inf, 0.0]):
+        assert _one_pose(np.array(bad)) is None
+        with pytest.raises(ValueError, match="theta must be finite"):
+            _as_point(bad, "theta")
