@@ -36,6 +36,14 @@ from .mpc import (
     pbh_unobservable_modes,
     prediction_matrices,
 )
+from .mpc.terminal_set import (
+    AdmissibleSet,
+    lqr_terminal_set,
+    maximal_admissible_set,
+    polytope_vertices,
+    project_2d,
+    slice_2d,
+)
 from .robot import AZIMUTHS_DEG, DeltaRobot
 from .simulation import SimulationResult, simulate
 
@@ -47,6 +55,7 @@ __version__ = "0.1.0"
 __all__ = [
     "paper",
     "AZIMUTHS_DEG",
+    "AdmissibleSet",
     "DeltaRobot",
     "KalmanFilter",
     "LinearMPC",
@@ -67,15 +76,20 @@ __all__ = [
     "jacobian",
     "kinetic_energy",
     "linearize",
+    "lqr_terminal_set",
     "mass_matrix",
+    "maximal_admissible_set",
     "nonlinear_plant",
     "operating_point",
     "pbh_unobservable_modes",
     "platform_joints",
+    "polytope_vertices",
     "potential_energy",
     "prediction_matrices",
+    "project_2d",
     "reachable",
     "sample_workspace",
     "simulate",
+    "slice_2d",
     "singularity_measures",
 ]
