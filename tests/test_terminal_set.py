@@ -204,12 +204,31 @@ def test_zero_rows_of_H_are_ignored():
         (np.array([[0, 1], [-1, 0]]), BOX2, np.ones(4), "A - B K"),
         (np.diag([0.5, 0.4]), np.array([[1.0, 0], [-1, 0]]), np.ones(2), "unobservable"),
         (np.eye(2) * 0.5, np.zeros((2, 2)), np.ones(2), "every row of H is zero"),
-        ("abc", BOX2, np.ones(4), "numeric"),
     ],
 )
 def test_bad_input_raises(A, H, h, message):
     with pytest.raises(ValueError, match=message):
         dl.maximal_admissible_set(A, H, h)
+
+
+@pytest.mark.parametrize(
+    "args, kwargs, message",
+    [
+        (("abc", BOX2, np.ones(4)), {}, "A must be a numeric array"),
+        ((np.eye(2) * 0.5, BOX2, [1, 1, "x", 1]), {}, "h must be a numeric array"),
+        ((np.eye(2) * 0.5, BOX2, np.ones(4)), {"max_iterations": 2.0}, "integer"),
+        ((np.eye(2) * 0.5, BOX2, np.ones(4)), {"max_iterations": True}, "integer"),
+        ((np.eye(2) * 0.5, BOX2, np.ones(4)), {"tol": "small"}, "tol must be a number"),
+    ],
+)
+def test_wrong_types_raise_type_error(args, kwargs, message):
+    with pytest.raises(TypeError, match=message):
+        dl.maximal_admissible_set(*args, **kwargs)
+
+
+def test_negative_tolerance_raises():
+    with pytest.raises(ValueError, match="tol must be a finite number >= 0"):
+        dl.maximal_admissible_set(np.eye(2) * 0.5, BOX2, np.ones(4), tol=-1.0)
 
 
 def test_iteration_limit_raises_with_the_number():
@@ -365,13 +384,19 @@ def test_lqr_terminal_set_output_limits_shrink_it():
         (dict(du_max=1.0, y_max=1.0), "need the output matrix C"),
         (dict(du_max=1.0, C=np.ones((1, 5)), y_max=1.0, y_min=-1.0), "C must have"),
         (dict(du_max=1.0, u_min=np.nan), "NaN"),
-        (dict(du_max=[1.0, 2.0]), "du_max must be a number"),
+        (dict(du_max=[1.0, 2.0]), "one per channel"),
     ],
 )
 def test_lqr_terminal_set_errors(kwargs, message):
     Axi, Bxi, _, K = plant_with_previous_input()
     with pytest.raises(ValueError, match=message):
         dl.lqr_terminal_set(Axi, Bxi, K, **kwargs)
+
+
+def test_lqr_terminal_set_wrong_type():
+    Axi, Bxi, _, K = plant_with_previous_input()
+    with pytest.raises(TypeError, match="u_max must be a number"):
+        dl.lqr_terminal_set(Axi, Bxi, K, du_max=1.0, u_max="big")
 
 
 def test_lqr_terminal_set_shape_and_stability_errors():

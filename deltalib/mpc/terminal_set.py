@@ -94,11 +94,17 @@ class AdmissibleSet:
 
 
 # ---------------------------------------------------------------------- validation
+# (wrong type -> TypeError, wrong value -> ValueError, naming the function and argument)
+def _short(value: object, limit: int = 80) -> str:
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
 def _matrix(name: str, value: ArrayLike, func: str, ndim: int) -> NDArray[np.float64]:
     try:
         arr = np.array(value, dtype=float)
     except (TypeError, ValueError) as exc:
-        raise ValueError(f"{func}: {name} must be a numeric array, got {value!r}") from exc
+        raise TypeError(f"{func}: {name} must be a numeric array, got {_short(value)}") from exc
     if ndim == 1 and arr.ndim == 0:
         arr = arr.reshape(1)
     if arr.ndim != ndim:
@@ -198,6 +204,18 @@ def remove_redundant_rows(
 
 
 # ---------------------------------------------------------------------- the algorithm
+def _check_options(max_iterations: object, tol: object, func: str) -> None:
+    if isinstance(max_iterations, bool) or not isinstance(max_iterations, int | np.integer):
+        raise TypeError(f"{func}: max_iterations must be an integer, got"
+                        f" {_short(max_iterations)}")
+    if max_iterations < 1:
+        raise ValueError(f"{func}: max_iterations must be >= 1, got {max_iterations}")
+    if isinstance(tol, bool) or not isinstance(tol, int | float | np.floating | np.integer):
+        raise TypeError(f"{func}: tol must be a number, got {_short(tol)}")
+    if not (np.isfinite(tol) and tol >= 0):
+        raise ValueError(f"{func}: tol must be a finite number >= 0, got {tol!r}")
+
+
 def _check_stable_observable(A: NDArray, H: NDArray) -> None:
     n = A.shape[0]
     radius = float(np.max(np.abs(np.linalg.eigvals(A))))
@@ -275,6 +293,9 @@ def maximal_admissible_set(
 
     Raises
     ------
+    TypeError
+        If an array is not numeric, ``max_iterations`` is not an integer or ``tol`` not a
+        number.
     ValueError
         If ``A`` is not square, shapes do not match or entries are not finite; if ``A``
         is not Schur stable; if some ``h_i <= 0`` (the origin is not an interior point);
@@ -319,11 +340,7 @@ def maximal_admissible_set(
             f"{_NAME}: H has {H.shape[0]} rows but h has {h.shape[0]} entries; give one bound"
             " per row"
         )
-    if not (isinstance(max_iterations, int | np.integer) and max_iterations >= 1):
-        raise ValueError(f"{_NAME}: max_iterations must be a positive integer, got"
-                         f" {max_iterations!r}")
-    if not (np.isfinite(tol) and tol >= 0):
-        raise ValueError(f"{_NAME}: tol must be a finite number >= 0, got {tol!r}")
+    _check_options(max_iterations, tol, _NAME)
     bad = np.flatnonzero(h <= 0)
     if bad.size:
         raise ValueError(
@@ -644,10 +661,15 @@ def _bound(name: str, value: ArrayLike | None, size: int, default: float) -> NDA
     if value is None:
         return np.full(size, default)
     try:
-        arr = np.broadcast_to(np.asarray(value, dtype=float), (size,)).copy()
+        arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError) as exc:
-        raise ValueError(f"{func}: {name} must be a number or an array of {size} numbers,"
-                         f" got {value!r}") from exc
+        raise TypeError(f"{func}: {name} must be a number or an array of {size} numbers,"
+                        f" got {_short(value)}") from exc
+    try:
+        arr = np.broadcast_to(arr, (size,)).copy()
+    except ValueError as exc:
+        raise ValueError(f"{func}: {name} must be a number or an array of {size} numbers"
+                         f" (one per channel), got shape {arr.shape}") from exc
     if np.any(np.isnan(arr)):
         raise ValueError(f"{func}: {name} has NaN entries; use inf for no limit")
     return arr
@@ -726,11 +748,22 @@ def lqr_terminal_set(
 
     Raises
     ------
+    TypeError
+        If an argument is not numeric.
     ValueError
         On inconsistent shapes, no finite limit at all, a limit that does not leave the
         origin strictly inside (the steady state is on or beyond a limit), a closed loop
         that is not stable (``K`` does not stabilise), or the errors of
         :func:`maximal_admissible_set`.
+
+    Notes
+    -----
+    The limits in deviation coordinates move with the steady state: for the target
+    input :math:`u_s` they are :math:`u_{min} - u_s` and :math:`u_{max} - u_s`. The set
+    only grows with the limits (a larger ``h`` admits more), so a set computed with the
+    limits tightened by the largest target expected, ``u_min + s`` and ``u_max - s`` for
+    :math:`|u_s| \\le s`, is admissible for every such target; computing it again when
+    the target changes gives the exact set. ``du_max`` does not depend on the target.
     """
     func = "lqr_terminal_set"
     A = _matrix("A_xi", A_xi, func, 2)
