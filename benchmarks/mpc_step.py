@@ -198,8 +198,8 @@ def _cvxpy_condensed(ctrl: LinearMPC, x_hat, u_prev, ref):
     pm = ctrl.prediction
     nu, m = ctrl.nu, ctrl.control_horizon
     du = cp.Variable(m * nu)
-    y = pm["Sx"] @ x_hat + pm["Su"] @ u_prev + pm["Theta"] @ du
-    u = pm["Iu"] @ u_prev + pm["T"] @ du
+    y = pm.Sx @ x_hat + pm.Su @ u_prev + pm.Theta @ du
+    u = pm.Iu @ u_prev + pm.T @ du
     cost = (cp.sum_squares(cp.multiply(np.tile(ctrl.output_weight, ctrl.horizon), y - ref))
             + cp.sum_squares(cp.multiply(np.tile(ctrl.rate_weight, m), du)))
     dmax = np.tile(ctrl.du_max, m)

@@ -432,9 +432,9 @@ class _LTVCore:
         self.tau_l = gravity_torque(self.robot, theta_l)
         pm = prediction_matrices(A, B, self.C, self.p, self.m)
         self.pm = pm
-        Th = pm["Theta"]
+        Th = pm.Theta
         self.H = 2 * (self.wy**2 * Th.T @ Th + self.wdu**2 * np.eye(3 * self.m))
-        self.Acon = pm["T"][: 3 * self.m]
+        self.Acon = pm.T[: 3 * self.m]
 
     def reset(self) -> None:
         self.x = np.zeros(9)  # absolute estimate [theta, theta_dot, d]; set at first step
@@ -463,8 +463,8 @@ class _LTVCore:
         xd[:3] -= self.theta_l
         ud = self.u_prev - self.tau_l
         pm = self.pm
-        free = pm["Sx"] @ xd + pm["Su"] @ ud
-        f = 2 * self.wy**2 * pm["Theta"].T @ (free - (R - self.theta_l).ravel())
+        free = pm.Sx @ xd + pm.Su @ ud
+        f = 2 * self.wy**2 * pm.Theta.T @ (free - (R - self.theta_l).ravel())
         u_now = np.tile(ud, self.m)
         lo = np.concatenate([np.tile(-self.du_max, self.m),
                              np.tile(self.u_min - self.tau_l, self.m) - u_now])

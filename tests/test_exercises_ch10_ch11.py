@@ -39,7 +39,7 @@ def reference_prediction(A, B, C, p, m):
 
 def reference_gain(mpc):
     p, m, nu = mpc.horizon, mpc.control_horizon, mpc.nu
-    theta = mpc.prediction["Theta"]
+    theta = mpc.prediction.Theta
     qy = np.tile(mpc.output_weight, p) ** 2
     qdu = np.tile(mpc.rate_weight, m) ** 2
     H = theta.T @ np.diag(qy) @ theta + np.diag(qdu)
@@ -120,17 +120,17 @@ def test_unconstrained_gain_is_the_first_move_of_step_when_no_limit_binds():
         x_pred, u_prev = mpc.predicted_state, mpc.last_input
         x_hat = x_pred + mpc.kalman_gain @ (y - mpc.C @ x_pred)
         pm = mpc.prediction
-        free = pm["Sx"] @ x_hat + pm["Su"] @ u_prev
+        free = pm.Sx @ x_hat + pm.Su @ u_prev
         expected = u_prev + unconstrained_gain(mpc) @ (np.tile(r, mpc.horizon) - free)
         np.testing.assert_allclose(mpc.step(y, r), expected, atol=1e-8)
 
 
 @pytest.mark.parametrize(("wrong", "fragment"), [
     (lambda mpc: np.linalg.solve(
-        mpc.prediction["Theta"].T @ mpc.prediction["Theta"] + 0.01 * np.eye(6),
-        mpc.prediction["Theta"].T), "all 6 rows"),
+        mpc.prediction.Theta.T @ mpc.prediction.Theta + 0.01 * np.eye(6),
+        mpc.prediction.Theta.T), "all 6 rows"),
     (lambda mpc: -reference_gain(mpc), "wrong sign"),
-    (lambda mpc: np.linalg.pinv(mpc.prediction["Theta"])[:3], "leaves out the rate weight"),
+    (lambda mpc: np.linalg.pinv(mpc.prediction.Theta)[:3], "leaves out the rate weight"),
     (lambda mpc: np.zeros((3, 30)), "differs from the expected gain"),
     (lambda mpc: None, "is None"),
     (lambda mpc: np.zeros((3, 3)), "has shape (3, 3)"),
@@ -143,7 +143,7 @@ def test_unconstrained_gain_rejects_typical_mistakes(capsys, wrong, fragment):
 def test_unconstrained_gain_rejects_unsquared_weights(capsys):
     def unsquared(mpc):
         p, m, nu = mpc.horizon, mpc.control_horizon, mpc.nu
-        theta = mpc.prediction["Theta"]
+        theta = mpc.prediction.Theta
         wy, wdu = np.tile(mpc.output_weight, p), np.tile(mpc.rate_weight, m)
         return np.linalg.solve(theta.T @ np.diag(wy) @ theta + np.diag(wdu),
                                theta.T @ np.diag(wy))[:nu]

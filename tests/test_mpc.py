@@ -84,11 +84,11 @@ def test_prediction_matrices_match_simulation(seed, p, m_frac):
         us.append(u.copy())
         x = A @ x + B @ u
         ys.append(C @ x)
-    Y = pm["Sx"] @ x0 + pm["Su"] @ u_prev + pm["Theta"] @ dU
-    U = pm["Iu"] @ u_prev + pm["T"] @ dU
+    Y = pm.Sx @ x0 + pm.Su @ u_prev + pm.Theta @ dU
+    U = pm.Iu @ u_prev + pm.T @ dU
     np.testing.assert_allclose(Y, np.concatenate(ys), atol=1e-9, rtol=1e-9)
     np.testing.assert_allclose(U, np.concatenate(us), atol=1e-12)
-    np.testing.assert_allclose(pm["Ap"] @ x0 + pm["Bp"] @ U, x, atol=1e-9, rtol=1e-9)
+    np.testing.assert_allclose(pm.Ap @ x0 + pm.Bp @ U, x, atol=1e-9, rtol=1e-9)
 
 
 def test_continuous_model_is_discretised_with_zoh():
@@ -313,7 +313,6 @@ P = paper_model()
         (dict(dt=-0.1), "dt must be a positive"),
         (dict(dt=float("nan")), "dt must be a positive"),
         (dict(horizon=0), "horizon must be a positive integer"),
-        (dict(horizon=2.5), "horizon must be a positive integer"),
         (dict(control_horizon=11), r"control_horizon \(11\) must not exceed horizon \(10\)"),
         (dict(output_weight=-1), "output_weight must be >= 0"),
         (dict(rate_weight=[0.1, 0.1]), r"rate_weight must be a scalar or have shape \(3,\)"),
@@ -339,6 +338,28 @@ def test_constructor_rejects_bad_settings(kwargs, message):
     dt = kwargs.pop("dt", DT)
     with pytest.raises(ValueError, match=message):
         LinearMPC(P, dt, **kwargs)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        (dict(horizon=2.5), "horizon must be a positive integer, got 2.5"),
+        (dict(control_horizon="2"), "control_horizon must be a positive integer"),
+        (dict(dt="0.05"), "dt must be a positive number"),
+        (dict(slack_weight=None), "slack_weight must be a positive number"),
+    ],
+)
+def test_constructor_rejects_wrong_types_with_type_error(kwargs, message):
+    kwargs = dict(kwargs)
+    dt = kwargs.pop("dt", DT)
+    with pytest.raises(TypeError, match=message):
+        LinearMPC(P, dt, **kwargs)
+
+
+@pytest.mark.parametrize("backend", ["qp", "cvxpy"])
+def test_unknown_solver_option_is_named_with_the_valid_ones(backend):
+    with pytest.raises(ValueError, match=r"unknown solver option\(s\) 'bogus'.*valid options"):
+        LinearMPC(P, DT, backend=backend, solver_options={"bogus": 1})
 
 
 def test_constructor_rejects_bad_models():
@@ -390,7 +411,7 @@ def test_daqp_failure_status_is_reported():
     ctrl.step(np.zeros(3), np.zeros(3))  # sets the DAQP model up
     failing = mock.Mock()
     failing.solve.return_value = (np.zeros(6), 0.0, -4, {})
-    with mock.patch.object(ctrl, "_daqp", failing):
+    with mock.patch.object(ctrl._solver, "_model", failing):
         with pytest.raises(MPCSolverError, match="iteration limit") as info:
             ctrl.step(np.zeros(3), np.zeros(3))
     assert info.value.status == "iteration limit"
@@ -420,3 +441,36 @@ def test_reset_can_start_from_a_known_state(backend):
         a.reset(x_pred=np.zeros(2))
     with pytest.raises(ValueError, match="u_prev must be"):
         a.reset(u_prev=[np.nan, 0, 0])
+
+
+@pytest.mark.parametrize("p", [5, 20, 60, 200])
+def test_prestabilised_condensing_matches_cvxpy_at_every_horizon(p):
+    """Pre-stabilised condensing (the default when m = p) stays well conditioned and
+    gives the same inputs as the cvxpy problem, with binding limits, up to p = 200."""
+    fast = controller(horizon=p, control_horizon=p)
+    slow = controller(horizon=p, control_horizon=p, backend="cvxpy")
+    assert fast.condensing == "prestabilised"
+    assert np.linalg.cond(fast.hessian) < 100
+    for k in range(6):
+        y = np.array([0.3 * k, 0.0, -0.2 * k])
+        r = np.array([10.0, -5.0, 3.0])
+        np.testing.assert_allclose(fast.step(y, r), slow.step(y, r), atol=1e-6)
+    np.testing.assert_allclose(fast.last_solution.u, slow.last_solution.u, atol=1e-6)
+    assert fast.last_solution.cost == pytest.approx(slow.last_solution.cost, rel=1e-6)
+
+
+@pytest.mark.parametrize("terminal", [None, "dare"])
+def test_prestabilised_and_plain_condensing_give_the_same_optimum(terminal):
+    kw = dict(horizon=12, control_horizon=12, terminal_cost=terminal, y_max=8.0)
+    a = controller(condensing="prestabilised", **kw)
+    b = controller(condensing="plain", **kw)
+    rng = np.random.default_rng(3)
+    for _ in range(8):
+        y, r = rng.normal(size=3), rng.normal(scale=10, size=3)
+        np.testing.assert_allclose(a.step(y, r), b.step(y, r), atol=1e-6)
+    assert a.last_solution.slack == pytest.approx(b.last_solution.slack, abs=1e-6)
+
+
+def test_long_plain_horizon_names_conditioning_not_weights():
+    with pytest.raises(ValueError, match="numerically singular.*unstable.*prestabilised"):
+        controller(horizon=100, control_horizon=100, condensing="plain")

@@ -87,7 +87,7 @@ def check_prediction_matrices(func: Callable[..., Any]) -> bool:
         th = as_array(out[1], "Theta", (p * ny, m * nu), hint, at=at)
         if th is None:
             return False
-        if not _close(sx, ref["Sx"]):
+        if not _close(sx, ref.Sx):
             shifted = np.vstack([C @ np.linalg.matrix_power(A, i) for i in range(p)])
             if _close(sx, shifted):
                 return fail(f"Sx {at} starts at C A^0 = C: that is y(k), not y(k+1)",
@@ -95,8 +95,8 @@ def check_prediction_matrices(func: Callable[..., Any]) -> bool:
                             "i = 1..p")
             return fail(f"Sx {at} differs from the expected one (largest difference "
                         f"{np.abs(sx - ref['Sx']).max():.3g})", hint)
-        if not _close(th, ref["Theta"]):
-            G = ref["G"]
+        if not _close(th, ref.Theta):
+            G = ref.G
             # the most frequent slips: the input matrix G itself (moves = inputs), and
             # blocking without holding the inputs after the m moves
             if m < p and _close(th, G[:, :m * nu]):
@@ -110,7 +110,7 @@ def check_prediction_matrices(func: Callable[..., Any]) -> bool:
                             "the last move keeps acting until y(k+p)",
                             "u(k+j) = u(k-1) + du(k) + ... + du(k + min(j, m-1)) for every "
                             "j up to p-1")
-            err = np.abs(th - ref["Theta"])
+            err = np.abs(th - ref.Theta)
             i, j = np.unravel_index(int(np.argmax(err)), err.shape)
             return fail(f"Theta {at} differs from the expected one (largest difference "
                         f"{err.max():.3g} in row {i}, column {j})", hint)
@@ -140,7 +140,7 @@ def unconstrained_gain(mpc: LinearMPC) -> NDArray[np.float64]:
     ndarray, shape (nu, p ny)
     """
     p, m, nu = mpc.horizon, mpc.control_horizon, mpc.nu
-    theta = mpc.prediction["Theta"]
+    theta = mpc.prediction.Theta
     qy = np.tile(mpc.output_weight, p) ** 2
     qdu = np.tile(mpc.rate_weight, m) ** 2
     H = theta.T @ (qy[:, None] * theta) + np.diag(qdu)
@@ -204,7 +204,7 @@ def check_unconstrained_gain(func: Callable[..., Any]) -> bool:
             return False
         if _close(k, ref, rtol=1e-6):
             continue
-        theta = mpc.prediction["Theta"]
+        theta = mpc.prediction.Theta
         wy = np.tile(mpc.output_weight, p)
         wdu = np.tile(mpc.rate_weight, m)
         unsquared = np.linalg.solve(theta.T @ (wy[:, None] * theta) + np.diag(wdu),

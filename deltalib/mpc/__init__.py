@@ -1,17 +1,57 @@
 """Linear model predictive control, in the parts the book teaches.
 
-This package is being split into its parts (formulation, estimator, backends, solution,
-the controller composing them); the public names are those below.
+The modules, in the order chapters 10-12 and 16-18 teach them:
+
+* :mod:`~deltalib.mpc.formulation`: prediction matrices, the augmented model of
+  equations (16)-(17), the terminal cost and the condensed QP (plain or pre-stabilised);
+* :mod:`~deltalib.mpc.estimator`: the steady-state Kalman filter (:class:`KalmanFilter`);
+* :mod:`~deltalib.mpc.backends`: the QP solved by DAQP or written with cvxpy;
+* :mod:`~deltalib.mpc.fastpath`: the DAQP step in a handful of operations;
+* :mod:`~deltalib.mpc.solution`: the plan of one step and the solver's error;
+* :mod:`~deltalib.mpc.controller`: :class:`LinearMPC`, composing them;
+* :mod:`~deltalib.mpc.terminal_set`: maximal admissible sets (terminal constraints).
 """
 
-from .controller import LinearMPC, MPCSolution, MPCSolverError, prediction_matrices
+from .controller import LinearMPC
 from .estimator import KalmanFilter, pbh_unobservable_modes
+from .formulation import (
+    CondensedQP,
+    PredictionMatrices,
+    augmented_model,
+    condense,
+    lifted_prediction,
+    prediction_matrices,
+)
+from .solution import MPCSolution, MPCSolverError
+from .terminal_set import (
+    AdmissibleSet,
+    chebyshev_center,
+    lqr_terminal_set,
+    maximal_admissible_set,
+    polytope_vertices,
+    project_2d,
+    remove_redundant_rows,
+    slice_2d,
+)
 
 __all__ = [
+    "AdmissibleSet",
+    "CondensedQP",
     "KalmanFilter",
     "LinearMPC",
     "MPCSolution",
     "MPCSolverError",
+    "PredictionMatrices",
+    "augmented_model",
+    "chebyshev_center",
+    "condense",
+    "lifted_prediction",
+    "lqr_terminal_set",
+    "maximal_admissible_set",
     "pbh_unobservable_modes",
+    "polytope_vertices",
     "prediction_matrices",
+    "project_2d",
+    "remove_redundant_rows",
+    "slice_2d",
 ]
