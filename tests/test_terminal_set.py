@@ -133,6 +133,16 @@ def test_no_redundant_rows(system):
         assert lp_max(G[i], G[others], g[others]) > g[i] + 1e-8
 
 
+@settings(max_examples=15, deadline=None)
+@given(stable_systems(), st.floats(0.0, 1.0))
+def test_monotone_in_the_limits(system, grow):
+    """Larger limits give a larger set (why tightened limits serve every target)."""
+    A, H, h, rng = system
+    small = dl.maximal_admissible_set(A, H, h)
+    big = dl.maximal_admissible_set(A, H, h * (1 + grow * rng.random(len(h))))
+    assert np.all(big.contains(dl.polytope_vertices(small.G, small.g), tol=1e-6 * scale(big)))
+
+
 @settings(max_examples=25, deadline=None)
 @given(
     st.lists(st.floats(-0.99, 0.99), min_size=1, max_size=4),
