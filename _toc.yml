@@ -32,6 +32,10 @@ parts:
     numbered: true
     chapters:
       - file: book/15_real_time
+  - caption: Controller theory
+    numbered: true
+    chapters:
+      - file: book/18_estimator
   - caption: Appendices
     chapters:
       - file: book/errata
