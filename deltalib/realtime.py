@@ -1,6 +1,7 @@
-"""How long one step of the book's linear MPC takes, against its floor and its peers.
+"""Real time: how long one step of the book's linear MPC takes, against its floor and peers.
 
-Run from the repository root (the venv active)::
+The measurements of chapter 15 and of ``benchmarks/mpc_step.py`` (which only adds the
+command line, the tables and the plot)::
 
     python benchmarks/mpc_step.py            # full run (a few minutes; python-control is slow)
     python benchmarks/mpc_step.py --quick    # short run (about half a minute)
@@ -26,18 +27,15 @@ The methods, all fed with the same measurements:
 5. python-control's ``OptimalControlProblem.compute_trajectory`` on the same QP
    (shooting, SciPy's SLSQP), for a few steps only.
 
-The functions are importable (``tests/test_benchmark_correctness.py`` and chapter 15 of
-the book use them).
+Chapter 15, the benchmark and ``tests/test_benchmark_correctness.py`` use these
+functions; they reach the controller only through its public parts (``LinearMPC.qp``,
+``LinearMPC.fast_path``, ``LinearMPC.estimator``).
 """
 
 from __future__ import annotations
 
-import argparse
-import datetime
 import gc
 import math
-import platform
-import sys
 import time
 import warnings
 from collections.abc import Callable, Sequence
@@ -48,17 +46,17 @@ import control as ct
 import numpy as np
 from numpy.typing import NDArray
 
-from deltalib.mpc import LinearMPC
-from deltalib.paper import paper_model
-from deltalib.paper import DT, SCENARIOS, TORQUE_RATE_LIMIT, controller
+from .mpc import LinearMPC, MPCSolution
+from .mpc.backends import DAQPBackend
+from .paper import DT, SCENARIOS, TORQUE_RATE_LIMIT, controller, paper_model
 
 __all__ = [
     "CLARABEL_OPTIONS", "HORIZON", "TORQUE_LIMIT", "BareQP", "CvxpyParameterProblem",
-    "ReadableMPC", "Recording", "Timing", "benchmark_table", "condensed_flops",
+    "ReadableMPC", "Recording", "qp_data", "Timing", "benchmark_table", "condensed_flops",
     "cvxpy_rebuilt_step",
     "format_table", "horizon_scaling", "make_controller", "nonlinear_loop",
     "python_control_step", "record_closed_loop", "sparse_cvxpy_problem", "step_stages",
-    "time_calls", "warm_vs_cold",
+    "time_calls", "warm_vs_cold", "TIMED_METHODS", "first_input",
 ]
 
 #: Prediction and control horizon of the main table.
@@ -108,7 +106,7 @@ class Recording:
         The stacked reference preview of each step.
     f, lo, hi : ndarray
         The condensed QP's linear term and bounds of each step (from the readable
-        ``LinearMPC._qp_data``), the data the floor is given.
+        :func:`qp_data`), the data the floor is given.
     """
 
     y: NDArray[np.float64]
@@ -120,6 +118,41 @@ class Recording:
     f: NDArray[np.float64]
     lo: NDArray[np.float64]
     hi: NDArray[np.float64]
+
+
+def qp_data(ctrl: LinearMPC, x_hat: NDArray, u_prev: NDArray,
+            rvec: NDArray) -> tuple[NDArray, NDArray, NDArray]:
+    """The linear term and the bounds of the controller's QP at one step (readably).
+
+    Parameters
+    ----------
+    ctrl : LinearMPC
+    x_hat : ndarray, shape (nx,)
+        The filtered estimate ``x(k|k)`` (deviation from nominal).
+    u_prev : ndarray, shape (nu,)
+        ``u(k-1)`` (deviation from nominal).
+    rvec : ndarray, shape (p ny,)
+        The stacked reference (deviation from nominal).
+
+    Returns
+    -------
+    f, lo, hi : ndarray
+        DAQP's data: ``f``, and the bounds on ``z`` followed by those of the rows.
+    """
+    s = np.concatenate([x_hat, u_prev, rvec, [1.0]])
+    lo_rows, hi_rows = ctrl.qp.bounds(s)
+    return (ctrl.qp.linear_term(s), np.concatenate([ctrl.qp.z_lower, lo_rows]),
+            np.concatenate([ctrl.qp.z_upper, hi_rows]))
+
+
+def first_input(ctrl: LinearMPC, z: NDArray, x_hat: NDArray, u_prev: NDArray) -> NDArray:
+    """The input ``u(k)`` (deviation from nominal) that the QP solution ``z`` means.
+
+    ``u(k) = u(k-1) + du(k)`` with ``du(k) = z[:nu]`` (plain condensing) or
+    ``z[:nu] - K [x(k|k); u(k-1)]`` (pre-stabilised).
+    """
+    X0 = np.concatenate([x_hat, u_prev])
+    return u_prev + z[: ctrl.nu] - ctrl.qp.prediction.gain @ X0
 
 
 def record_closed_loop(horizon: int = HORIZON, n_steps: int = 120) -> Recording:
@@ -149,7 +182,7 @@ def record_closed_loop(horizon: int = HORIZON, n_steps: int = 120) -> Recording:
         u = ctrl.step(y, r)
         sol = ctrl.last_solution
         rvec = (sol.reference - ctrl.y_nominal).ravel()
-        f, lo, hi = ctrl._qp_data(sol.x_hat, u_prev - ctrl.u_nominal, rvec)
+        f, lo, hi = qp_data(ctrl, sol.x_hat, u_prev - ctrl.u_nominal, rvec)
         for name, value in (("y", y), ("r", r), ("u", u), ("x_hat", sol.x_hat),
                             ("u_prev", u_prev), ("rvec", rvec), ("f", f), ("lo", lo),
                             ("hi", hi)):
@@ -172,23 +205,23 @@ class BareQP:
     def __init__(self, ctrl: LinearMPC, f: NDArray, lo: NDArray, hi: NDArray):
         import daqp
 
-        self.nz_u = ctrl.control_horizon * ctrl.nu
+        self.nz = ctrl.nz
         self.nu = ctrl.nu
         self.model = daqp.Model()
         self.model.settings = {"primal_tol": 1e-10}
-        flag = self.model.setup(ctrl.hessian, np.array(f), ctrl._Acon, np.array(hi),
+        flag = self.model.setup(ctrl.hessian, np.array(f), ctrl.qp.A_con, np.array(hi),
                                 np.array(lo))
         flag = flag[0] if isinstance(flag, tuple) else flag
         if flag < 0:
             raise RuntimeError(f"BareQP: DAQP setup failed with exit flag {flag}")
 
     def solve(self, f: NDArray, lo: NDArray, hi: NDArray) -> NDArray:
-        """Update the linear term and bounds and solve; return the moves ``dU``."""
+        """Update the linear term and bounds and solve; return the solution ``z``."""
         self.model.update(f=f, bupper=hi, blower=lo)
         z, _, flag, _ = self.model.solve()
         if flag < 1:
             raise RuntimeError(f"BareQP: DAQP exit flag {flag}")
-        return z[: self.nz_u]
+        return z
 
 
 def _cvxpy_condensed(ctrl: LinearMPC, x_hat, u_prev, ref):
@@ -421,7 +454,8 @@ def _fast_and_floor(rec: Recording, horizon: int, repeats: int) -> tuple[Timing,
         t_fast.append(t)
         t, dus = time_calls(floor_step, floor_args, 1, setup=new_floor)
         t_floor.append(t)
-    u_floor = rec.u_prev + np.array(dus)[:, : ctrl.nu]
+    u_floor = np.array([first_input(ctrl, z, xh, up)
+                        for z, xh, up in zip(dus, rec.x_hat, rec.u_prev, strict=True)])
     steps = np.arange(n)
     return (Timing("LinearMPC qp (fast path)", np.concatenate(t_fast), np.array(u_fast), steps),
             Timing("floor: bare DAQP update + solve", np.concatenate(t_floor), u_floor, steps))
@@ -546,32 +580,58 @@ def format_table(result: dict) -> str:
     return "\n".join(lines)
 
 
-class ReadableMPC(LinearMPC):
-    """LinearMPC with the step as first written: the QP data built readably
-    (``_qp_data``: concatenations, one product per term), DAQP, and the whole plan
-    (``last_solution``) assembled on every step. For comparison with the fast path."""
+class ReadableMPC:
+    """The controller's step as first written, from its public parts: the estimator's
+    update, the QP data built readably (:func:`qp_data`: concatenations, one product per
+    term), DAQP, and the whole plan evaluated on every step. For comparison with the
+    fast path.
+
+    Parameters
+    ----------
+    ctrl : LinearMPC
+        The controller whose estimator and QP are used (no limits on the outputs'
+        nominal point: ``u_nominal = y_nominal = 0``, as in the benchmark).
+    """
+
+    def __init__(self, ctrl: LinearMPC):
+        self.ctrl = ctrl
+        self.solver = DAQPBackend(ctrl.qp)
+        self.last_solution: MPCSolution | None = None
+        self.reset()
+
+    def reset(self) -> None:
+        """Start from rest (zero state and input)."""
+        self.x_pred = np.zeros(self.ctrl.nx)
+        self.u_prev = np.zeros(self.ctrl.nu)
+        self.solver.reset()
 
     def step(self, y, r):
-        yd = self._checked_y(y) - self.y_nominal
-        R = self.reference_preview(r)
-        rvec = (R - self.y_nominal).ravel()
-        xp, up = self._x_pred.copy(), self._u_prev.copy()
-        x_hat = xp + self.kalman_gain @ (yd - self.C @ xp)
-        dU, eps, status = self._solve_daqp(x_hat, up, rvec)
-        u = up + dU[: self.nu]
-        self._raw = None
-        self._solution = self._make_solution(x_hat, up, dU, rvec, R, eps, status, "DAQP")
-        self._buf.w_x[:] = self.A @ x_hat + self.B @ u
-        self._buf.w_u[:] = u
-        return u + self.u_nominal
+        """One step: estimate, QP data, solve, plan, time update."""
+        c = self.ctrl
+        R = c.reference_preview(r)
+        rvec = (R - c.y_nominal).ravel()
+        x_hat = c.estimator.update(self.x_pred, np.asarray(y, dtype=float) - c.y_nominal)
+        f, lo, hi = qp_data(c, x_hat, self.u_prev, rvec)
+        z, status = self.solver.solve_bounds(f, lo, hi)
+        plan = c.qp.plan(z, np.concatenate([x_hat, self.u_prev]), rvec)
+        p, m, nu, ny = c.horizon, c.control_horizon, c.nu, c.ny
+        self.last_solution = MPCSolution(
+            du=plan.du.reshape(m, nu), u=plan.u.reshape(p, nu) + c.u_nominal,
+            y=plan.y.reshape(p, ny) + c.y_nominal, reference=R, x_hat=x_hat,
+            slack=plan.slack, cost=plan.cost, solver="DAQP", status=status)
+        u = plan.u[:nu].copy()
+        self.x_pred = c.estimator.predict(x_hat, u)
+        self.u_prev = u
+        return u + c.u_nominal
 
 
 def step_stages(horizon: int = HORIZON, n_steps: int = 120, repeats: int = 50) -> dict:
     """Median time of each stage of one fast-path step (the body of ``LinearMPC.step``).
 
-    The stages are timed by running the same operations as ``LinearMPC._step_qp``, one
-    by one with a clock between them (a few tenths of a microsecond of clock overhead
-    each). The readable step (``_qp_data``, then DAQP, then the plan) is timed too.
+    The stages are timed by running the same operations as
+    :meth:`deltalib.mpc.fastpath.FastPath.step`, one by one with a clock between them
+    (a few tenths of a microsecond of clock overhead each). The readable step
+    (:class:`ReadableMPC`) is timed too.
 
     Returns
     -------
@@ -581,8 +641,7 @@ def step_stages(horizon: int = HORIZON, n_steps: int = 120, repeats: int = 50) -
     rec = record_closed_loop(horizon, n_steps)
     ctrl = make_controller(horizon)
     whole = make_controller(horizon)
-    readable = make_controller(horizon)
-    readable.__class__ = ReadableMPC
+    readable = ReadableMPC(make_controller(horizon))
     args = list(zip(rec.y, rec.r, strict=True))
     t_fast: list = []
     t_read: list = []
@@ -606,28 +665,28 @@ def step_stages(horizon: int = HORIZON, n_steps: int = 120, repeats: int = 50) -
             for k in range(1, n_steps):
                 y, r = rec.y[k], rec.r[k]
                 t0 = clock()
-                buf = ctrl._buf
-                if type(y) is np.ndarray and y.shape == ctrl._yshape and y.dtype.kind == "f":
+                fast = ctrl.fast_path
+                buf = fast.buf
+                if type(y) is np.ndarray and y.shape == (ctrl.ny,) and y.dtype.kind == "f":
                     buf.w_y[:] = y
-                if type(r) is np.ndarray and r.shape == ctrl._yshape and r.dtype.kind == "f":
+                if type(r) is np.ndarray and r.shape == (ctrl.ny,) and r.dtype.kind == "f":
                     buf.w_r2[:] = r
                 _ = math.isfinite(buf.w.dot(buf.w))
                 t1 = clock()
-                np.dot(ctrl._G, buf.w, out=buf.out)
-                np.subtract(ctrl._ulo_b, buf.w_u, out=buf.lo_u)
-                np.subtract(ctrl._uhi_b, buf.w_u, out=buf.hi_u)
+                np.dot(fast.G, buf.w, out=buf.out)
                 t2 = clock()
-                ctrl._daqp.update(f=buf.f, bupper=buf.hi, blower=buf.lo)
+                fast.solver.model.update(f=buf.f, bupper=buf.hi, blower=buf.lo)
                 t3 = clock()
-                z, _, flag, _ = ctrl._daqp.solve()
+                z, _, flag, _ = fast.solver.model.solve()
                 t4 = clock()
-                ctrl._raw = (buf, z, flag)
-                ctrl._solution = None
-                np.add(buf.v_u, z[: ctrl.nu], out=buf.v_u)
-                np.dot(ctrl._AB, buf.v, out=buf.other.w_x)
-                buf.other.w_u[:] = buf.v_u
-                ctrl._buf = buf.other
-                _ = buf.v_u + ctrl.u_nominal
+                u = buf.X0_u
+                if fast.prestabilised:
+                    u -= fast.gain @ buf.X0
+                u += z[: ctrl.nu]
+                np.dot(fast.AB, buf.X0, out=buf.other.w_x)
+                buf.other.w_u[:] = u
+                fast.buf = buf.other
+                _ = u + ctrl.u_nominal
                 t5 = clock()
                 for name, a, b in zip(names, (t0, t1, t2, t3, t4), (t1, t2, t3, t4, t5),
                                       strict=True):
@@ -668,7 +727,7 @@ def warm_vs_cold(horizon: int = HORIZON, n_steps: int = 120, repeats: int = 5) -
     def cold(f, lo, hi):
         model = daqp.Model()
         model.settings = {"primal_tol": 1e-10}
-        model.setup(ctrl.hessian, np.array(f), ctrl._Acon, np.array(hi), np.array(lo))
+        model.setup(ctrl.hessian, np.array(f), ctrl.qp.A_con, np.array(hi), np.array(lo))
         return model.solve()[3]["iterations"]
 
     t_w, it_w = time_calls(warm, args, repeats)
@@ -704,23 +763,24 @@ def horizon_scaling(horizons: Sequence[int] = (5, 10, 20, 30, 40, 60, 100), *,
     """Median step time against the horizon (``m = p``) for the fast path, the floor, the
     cvxpy path and (optionally) the sparse cvxpy problem.
 
-    The condensed controller of the (unstable) paper model cannot be built, or DAQP
-    stops at its iteration limit, beyond a horizon of about 40: the Hessian's condition
-    number grows with the unstable mode's growth over the horizon. Those entries are NaN
-    (and ``"condensed failure"`` says why); the sparse problem, whose matrices hold
-    ``A`` and not its powers, is timed at every horizon (beyond 40 on the states and
-    inputs of the horizon-20 run, for timing only).
+    The controllers condense in pre-stabilised coordinates (``m = p``), whose Hessian
+    stays well conditioned at every horizon; ``"plain Hessian condition number"`` is that
+    of the textbook condensing in the moves, which grows with the unstable mode over the
+    horizon (NaN where that Hessian is numerically singular). An entry that still fails
+    is NaN, and ``"condensed failure"`` says why. The sparse problem, whose matrices hold
+    ``A`` and not its powers, is timed at every horizon.
 
     Returns
     -------
     dict
-        ``"horizons"`` and, per method, a list of medians in s; ``"max |du0| qp vs cvxpy"``
-        and ``"Hessian condition number"`` per horizon.
+        ``"horizons"`` and, per method, a list of medians in s; ``"max |du0| qp vs cvxpy"``,
+        ``"Hessian condition number"`` and ``"plain Hessian condition number"`` per
+        horizon.
     """
     res: dict[str, list] = {"horizons": list(horizons), "fast path (qp)": [],
                             "floor (bare DAQP)": [], "LinearMPC cvxpy (condensed)": [],
                             "max |du0| qp vs cvxpy": [], "Hessian condition number": [],
-                            "condensed failure": []}
+                            "plain Hessian condition number": [], "condensed failure": []}
     if sparse:
         res["cvxpy sparse (states as variables)"] = []
     base = None
@@ -742,6 +802,7 @@ def horizon_scaling(horizons: Sequence[int] = (5, 10, 20, 30, 40, 60, 100), *,
                            "Hessian condition number", "condensed failure"), values,
                           strict=True):
             res[key].append(v)
+        res["plain Hessian condition number"].append(_plain_condition(p))
         if sparse:
             if base is None:
                 base = (make_controller(min(p, HORIZON)), record_closed_loop(HORIZON, n_steps))
@@ -757,7 +818,17 @@ def horizon_scaling(horizons: Sequence[int] = (5, 10, 20, 30, 40, 60, 100), *,
     return res
 
 
-_TIMED = ("fast path (qp)", "floor (bare DAQP)", "LinearMPC cvxpy (condensed)",
+def _plain_condition(p: int) -> float:
+    """Condition number of the plain (textbook) condensed Hessian at horizon ``p = m``."""
+    try:
+        eig = np.linalg.eigvalsh(make_controller(p, condensing="plain").hessian)
+    except ValueError:  # numerically singular
+        return math.nan
+    return float(eig[-1] / eig[0])
+
+
+#: The methods that :func:`horizon_scaling` times (their keys in its result).
+TIMED_METHODS = ("fast path (qp)", "floor (bare DAQP)", "LinearMPC cvxpy (condensed)",
           "cvxpy sparse (states as variables)")
 
 
@@ -770,7 +841,7 @@ def plot_scaling(res: dict, path: str | Path | None = None, ax=None):
     else:
         fig = ax.figure
     h = np.array(res["horizons"])
-    for (name, values), marker in zip(((k, v) for k, v in res.items() if k in _TIMED),
+    for (name, values), marker in zip(((k, v) for k, v in res.items() if k in TIMED_METHODS),
                                       "osD^v", strict=False):
         ax.loglog(h, np.array(values) * 1e6, marker=marker, label=name)
     ax.axhline(1000.0, color="k", linestyle=":", linewidth=1, label="1 ms (1 kHz budget)")
@@ -916,71 +987,3 @@ def nonlinear_loop(duration: float = 0.5, *, integrator: str = "rk4", dt: float 
             "plant_call": spent[0] / max(spent[1], 1),
             "wall": wall, "result": res, "max_error_deg": err, "integrator": integrator,
             "controller": described}
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--quick", action="store_true", help="a short run (~30 s)")
-    parser.add_argument("--repeats", type=int, default=None,
-                        help="repetitions of the 120-step sequence (fast path, floor)")
-    parser.add_argument("--horizons", type=int, nargs="*", default=None,
-                        help="horizons for the scaling (default 5 10 20 30 40 60 100; the"
-                             " condensed QP of the unstable paper model fails beyond about 40)")
-    parser.add_argument("--plot", default="benchmarks/results/horizon_scaling.png",
-                        help="where to save the scaling plot ('' for none)")
-    args = parser.parse_args(argv)
-    quick = args.quick
-    repeats = args.repeats or (20 if quick else 100)
-    print(f"# {datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d %H:%M} UTC, "
-          f"Python {platform.python_version()}, {platform.machine()}, "
-          f"{platform.processor() or 'cpu'}")
-    result = benchmark_table(HORIZON, repeats=repeats, cvxpy_repeats=1 if quick else 3,
-                             rebuilt_steps=5 if quick else 10,
-                             python_control_steps=1 if quick else 2,
-                             python_control_horizon=5 if quick else None)
-    print(format_table(result))
-    print()
-    stages = step_stages(HORIZON, repeats=10 if quick else 50)
-    print("where the time of one fast step goes (median, us):")
-    for k, v in stages.items():
-        print(f"  {k:40s} {v * 1e6:8.2f}" if "max" not in k else f"  {k:40s} {v:8.1e}")
-    print()
-    horizons = args.horizons or ([5, 10, 20, 40] if quick else [5, 10, 20, 30, 40, 60, 100])
-    sc = horizon_scaling(horizons, repeats=5 if quick else 20, sparse=True)
-    print("horizon scaling (median us per step):")
-    names = [k for k in sc if k in _TIMED]
-    print("  p    " + "  ".join(f"{n[:22]:>22s}" for n in names)
-          + "   max|du0| qp-cvxpy   cond(H)")
-    for i, p in enumerate(sc["horizons"]):
-        failure = sc["condensed failure"][i]
-        print(f"  {p:<4d} " + "  ".join(f"{sc[n][i] * 1e6:22.1f}" for n in names)
-              + f"   {sc['max |du0| qp vs cvxpy'][i]:17.1e}"
-              + f"   {sc['Hessian condition number'][i]:.1e}"
-              + (f"   condensed: {failure}" if failure else ""))
-    if args.plot:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        Path(args.plot).parent.mkdir(parents=True, exist_ok=True)
-        plot_scaling(sc, args.plot)
-        print(f"  plot saved to {args.plot}")
-    print()
-    loops = {}
-    for integ in ("rk4", "rk2"):
-        loops[integ] = loop = nonlinear_loop(0.2 if quick else 1.0, integrator=integ)
-        print(f"1 kHz nonlinear loop ({integ}, {loop['controller']}): real-time factor"
-              f" {loop['real_time_factor']:.2f}; LinearMPC alone {loop['mpc_factor']:.1f}x"
-              f" real time (median step {loop['mpc_step'] * 1e6:.0f} us);"
-              f" controller alone {loop['controller_factor']:.1f}x real time"
-              f" (median step {loop['controller_step'] * 1e6:.0f} us; all steps together"
-              f" {loop['controller_total_factor']:.1f}x), plant dynamics alone"
-              f" {loop['plant_factor']:.2f}x ({loop['plant_call'] * 1e6:.0f} us per call,"
-              f" {loop['plant_calls']} calls); max tracking error"
-              f" {loop['max_error_deg']:.3f} deg")
-    gap = np.degrees(np.abs(loops["rk2"]["result"].y - loops["rk4"]["result"].y).max())
-    print(f"largest joint-angle difference between the rk2 and rk4 loops: {gap:.1e} deg")
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

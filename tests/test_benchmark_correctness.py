@@ -5,32 +5,15 @@ Correctness only; nothing here asserts a time (the machine is shared and noisy).
 
 from __future__ import annotations
 
-import importlib.util
-import sys
-from pathlib import Path
-
 import control as ct
 import numpy as np
 import pytest
 
+from deltalib import realtime as bench
 from deltalib.dynamics import nonlinear_plant
 from deltalib.mpc import LinearMPC
 from deltalib.paper import paper_model
 from deltalib.simulation import simulate
-
-ROOT = Path(__file__).resolve().parents[1]
-
-
-def _load_benchmark():
-    path = ROOT / "benchmarks" / "mpc_step.py"
-    spec = importlib.util.spec_from_file_location("mpc_step", path)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules.setdefault("mpc_step", module)
-    spec.loader.exec_module(module)
-    return module
-
-
-bench = _load_benchmark()
 
 
 @pytest.fixture(scope="module")
@@ -46,9 +29,9 @@ def test_the_limits_bind_in_the_benchmark_run(rec):
 def test_fast_path_qp_data_is_the_readable_qp(rec):
     ctrl = bench.make_controller()
     for k in range(10):
+        buf = ctrl.fast_path.buf  # the buffers this step uses
         ctrl.step(rec.y[k], rec.r[k])
-        buf = ctrl._raw[0]
-        f, lo, hi = ctrl._qp_data(rec.x_hat[k], rec.u_prev[k], rec.rvec[k])
+        f, lo, hi = bench.qp_data(ctrl, rec.x_hat[k], rec.u_prev[k], rec.rvec[k])
         np.testing.assert_allclose(buf.f, f, rtol=1e-10, atol=1e-8)
         np.testing.assert_array_equal(np.isinf(buf.lo), np.isinf(lo))
         np.testing.assert_allclose(buf.lo, lo, rtol=1e-10, atol=1e-10)
@@ -58,7 +41,8 @@ def test_fast_path_qp_data_is_the_readable_qp(rec):
 def test_floor_and_fast_path_give_the_same_first_input(rec):
     ctrl = bench.make_controller()
     qp = bench.BareQP(ctrl, rec.f[0], rec.lo[0], rec.hi[0])
-    u = np.array([rec.u_prev[k] + qp.solve(rec.f[k], rec.lo[k], rec.hi[k])[:3]
+    u = np.array([bench.first_input(ctrl, qp.solve(rec.f[k], rec.lo[k], rec.hi[k]),
+                                    rec.x_hat[k], rec.u_prev[k])
                   for k in range(len(rec.y))])
     np.testing.assert_allclose(u, rec.u, atol=1e-6)
 
@@ -105,10 +89,14 @@ def test_table_stages_and_scaling_run_and_agree():
     assert max(sc["max |du0| qp vs cvxpy"]) < 1e-6
 
 
-def test_scaling_records_the_condensed_failure_and_times_the_sparse_problem():
+def test_scaling_works_at_long_horizons_and_times_the_sparse_problem():
+    """Pre-stabilised condensing: at p = 60 (where the plain condensed Hessian is
+    numerically singular) the fast path runs, agrees with cvxpy and is well conditioned."""
     sc = bench.horizon_scaling([60], n_steps=3, repeats=1)
-    assert np.isnan(sc["fast path (qp)"][0])
-    assert "Hessian is singular" in sc["condensed failure"][0]
+    assert np.isfinite(sc["fast path (qp)"][0]) and sc["condensed failure"][0] == ""
+    assert sc["max |du0| qp vs cvxpy"][0] < 1e-6
+    assert sc["Hessian condition number"][0] < 100
+    assert np.isnan(sc["plain Hessian condition number"][0])
     assert sc["cvxpy sparse (states as variables)"][0] > 0
 
 
@@ -146,7 +134,7 @@ def test_fast_path_with_soft_and_partial_limits_matches_the_readable_step(nomina
                   u_min=[-0.8, -np.inf, -0.7], u_max=[1.2, np.inf, 1.1])
     qp = LinearMPC(paper_model(), 0.05, **kw)
     cv = LinearMPC(paper_model(), 0.05, backend="cvxpy", **kw)
-    rd = bench.ReadableMPC(paper_model(), 0.05, **kw)
+    rd = bench.ReadableMPC(LinearMPC(paper_model(), 0.05, **kw))
     sysd = ct.sample_system(paper_model(), 0.05)
     x = np.zeros(sysd.nstates)
     for k in range(25):

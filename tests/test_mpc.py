@@ -411,7 +411,7 @@ def test_daqp_failure_status_is_reported():
     ctrl.step(np.zeros(3), np.zeros(3))  # sets the DAQP model up
     failing = mock.Mock()
     failing.solve.return_value = (np.zeros(6), 0.0, -4, {})
-    with mock.patch.object(ctrl._solver, "_model", failing):
+    with mock.patch.object(ctrl.fast_path.solver, "model", failing):
         with pytest.raises(MPCSolverError, match="iteration limit") as info:
             ctrl.step(np.zeros(3), np.zeros(3))
     assert info.value.status == "iteration limit"

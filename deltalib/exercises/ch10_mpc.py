@@ -94,7 +94,7 @@ def check_prediction_matrices(func: Callable[..., Any]) -> bool:
                             "the predictions start one step ahead: row block i is C A^i, "
                             "i = 1..p")
             return fail(f"Sx {at} differs from the expected one (largest difference "
-                        f"{np.abs(sx - ref['Sx']).max():.3g})", hint)
+                        f"{np.abs(sx - ref.Sx).max():.3g})", hint)
         if not _close(th, ref.Theta):
             G = ref.G
             # the most frequent slips: the input matrix G itself (moves = inputs), and
@@ -117,7 +117,7 @@ def check_prediction_matrices(func: Callable[..., Any]) -> bool:
     ex = _prediction_cases()[0]
     ref = prediction_matrices(*ex[1:])
     return succeed("Sx and Theta match prediction_matrices on all three systems. For the "
-                   f"double integrator Theta = {np.array2string(ref['Theta'], precision=2)}"
+                   f"double integrator Theta = {np.array2string(ref.Theta, precision=2)}"
                    ": its first column is the step response 0.5, 2, 4.5 of one move.")
 
 

@@ -100,11 +100,12 @@ class DAQPBackend:
         self.settings = {"primal_tol": 1e-10}
         self.settings.update(check_options(options, "qp"))
         self.A = np.ascontiguousarray(qp.A_con)
-        self._model: Any = None
+        #: The ``daqp.Model`` once set up (None before the first solve or after a failure).
+        self.model: Any = None
 
     def reset(self) -> None:
         """Forget the warm start (the next solve sets DAQP up again)."""
-        self._model = None
+        self.model = None
 
     def solve_bounds(self, f: NDArray, lo: NDArray, hi: NDArray) -> tuple[NDArray, str]:
         """Solve with linear term ``f`` and bounds ``lo``/``hi`` (simple, then rows).
@@ -119,23 +120,23 @@ class DAQPBackend:
         MPCSolverError
             If DAQP does not return an optimal solution (the warm start is dropped).
         """
-        if self._model is None:
-            self._model = daqp.Model()
-            self._model.settings = self.settings
-            flag = self._model.setup(self.qp.H, np.array(f), self.A, np.array(hi),
+        if self.model is None:
+            self.model = daqp.Model()
+            self.model.settings = self.settings
+            flag = self.model.setup(self.qp.H, np.array(f), self.A, np.array(hi),
                                      np.array(lo))
             flag = flag[0] if isinstance(flag, tuple) else flag
             if flag < 0:
                 status = DAQP_STATUS.get(int(flag), f"exit flag {flag}")
-                self._model = None
+                self.model = None
                 raise MPCSolverError(f"LinearMPC: DAQP setup failed with status {status!r}",
                                      solver="DAQP", status=status)
         else:
-            self._model.update(f=f, bupper=hi, blower=lo)  # keeps the active set
-        z, _, flag, _ = self._model.solve()
+            self.model.update(f=f, bupper=hi, blower=lo)  # keeps the active set
+        z, _, flag, _ = self.model.solve()
         if flag < 1:
             status = DAQP_STATUS.get(int(flag), f"exit flag {flag}")
-            self._model = None
+            self.model = None
             raise MPCSolverError(_failure_message("DAQP", status), solver="DAQP",
                                  status=status)
         return z, DAQP_STATUS.get(int(flag), f"exit flag {flag}")

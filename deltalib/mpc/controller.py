@@ -496,6 +496,11 @@ class LinearMPC:
         )
 
     @property
+    def fast_path(self) -> FastPath | None:
+        """The fast path's composed data and buffers (``backend="qp"``; None for cvxpy)."""
+        return self._fast
+
+    @property
     def problem(self) -> Any:
         """The cvxpy problem (``backend="cvxpy"`` only; built once, DPP)."""
         if self._fast is not None:
