@@ -429,6 +429,61 @@ def _forward_one(robot: DeltaRobot, kin: tuple, w1: float, w2: float, w3: float,
                       u2 - mp * f2 + gk * c2 - mpg * g2, u3 - mp * f3 + gk * c3 - mpg * g3)
 
 
+def _inverse_one(robot: DeltaRobot, kin: tuple, w1: float, w2: float, w3: float, a1: float,
+                 a2: float, a3: float) -> tuple[float, float, float]:
+    """:func:`inverse_dynamics` of one pose in floats."""
+    ia, mp, gk, mpg = _dynamics_constants(robot)
+    (c1, c2, c3), jac = kin[0], kin[7]
+    j1, j2, j3 = jac
+    x, y, z = _jdot_thd_one(kin, w1, w2, w3)
+    x += j1[0] * a1 + j2[0] * a2 + j3[0] * a3  # p_ddot = J thdd + Jdot thd
+    y += j1[1] * a1 + j2[1] * a2 + j3[1] * a3
+    z += j1[2] * a1 + j2[2] * a2 + j3[2] * a3
+    f1, f2, f3 = _jt(jac, x, y, z)
+    return (ia * a1 + mp * f1 - gk * c1 + mpg * j1[2], ia * a2 + mp * f2 - gk * c2 + mpg * j2[2],
+            ia * a3 + mp * f3 - gk * c3 + mpg * j3[2])
+
+
+def _gravity_one(robot: DeltaRobot, kin: tuple) -> tuple[float, float, float]:
+    """:func:`gravity_torque` of one pose in floats: ``m_p g J[2, i] - g K cos theta_i``."""
+    _, _, gk, mpg = _dynamics_constants(robot)
+    (c1, c2, c3), (j1, j2, j3) = kin[0], kin[7]
+    return mpg * j1[2] - gk * c1, mpg * j2[2] - gk * c2, mpg * j3[2] - gk * c3
+
+
+def _coriolis_one(robot: DeltaRobot, kin: tuple, w1: float, w2: float,
+                  w3: float) -> tuple[tuple[float, float, float], ...]:
+    """:func:`coriolis` of one pose in floats, the rows of ``P = m_p J^T Jdot``.
+
+    ``Jdot = J_x^{-1} D`` with ``D[i, j] = d_ij (s_i . E_i'' thd_i + E_i' . v_i) - J[:, j]
+    . v_i`` and ``v_i = p_dot - E_i' thd_i``: :func:`platform_hessian_parts` contracted
+    with ``thd``.
+    """
+    mp = _dynamics_constants(robot)[1]
+    de, (q1, q2, q3), jac, sdd = kin[4], kin[5], kin[7], kin[8]
+    j1, j2, j3 = jac
+    px = j1[0] * w1 + j2[0] * w2 + j3[0] * w3  # p_dot = J theta_dot
+    py = j1[1] * w1 + j2[1] * w2 + j3[1] * w3
+    pz = j1[2] * w1 + j2[2] * w2 + j3[2] * w3
+    rows = []  # D, row by row
+    for i, wi in enumerate((w1, w2, w3)):
+        d = de[i]
+        vx, vy, vz = px - d[0] * wi, py - d[1] * wi, pz - d[2] * wi
+        row = [-(j1[0] * vx + j1[1] * vy + j1[2] * vz), -(j2[0] * vx + j2[1] * vy + j2[2] * vz),
+               -(j3[0] * vx + j3[1] * vy + j3[2] * vz)]
+        row[i] += sdd[i] * wi + (d[0] * vx + d[1] * vy + d[2] * vz)
+        rows.append(row)
+    (d11, d12, d13), (d21, d22, d23), (d31, d32, d33) = rows
+    jdot = ((q1[0] * d11 + q2[0] * d21 + q3[0] * d31, q1[1] * d11 + q2[1] * d21 + q3[1] * d31,
+             q1[2] * d11 + q2[2] * d21 + q3[2] * d31),
+            (q1[0] * d12 + q2[0] * d22 + q3[0] * d32, q1[1] * d12 + q2[1] * d22 + q3[1] * d32,
+             q1[2] * d12 + q2[2] * d22 + q3[2] * d32),
+            (q1[0] * d13 + q2[0] * d23 + q3[0] * d33, q1[1] * d13 + q2[1] * d23 + q3[1] * d33,
+             q1[2] * d13 + q2[2] * d23 + q3[2] * d33))  # columns of Jdot
+    return tuple(tuple(mp * (a[0] * b[0] + a[1] * b[1] + a[2] * b[2]) for b in jdot)
+                 for a in jac)
+
+
 def _lean_forward(robot: DeltaRobot, theta: Any, theta_dot: Any, tau: Any) -> NDArray | None:
     w, u = _one_pose(theta_dot), _one_pose(tau)
     kin = None if w is None or u is None else _lean_kin(robot, theta)
@@ -440,19 +495,7 @@ def _lean_inverse(robot: DeltaRobot, theta: Any, theta_dot: Any,
                   theta_ddot: Any) -> NDArray | None:
     w, a = _one_pose(theta_dot), _one_pose(theta_ddot)
     kin = None if w is None or a is None else _lean_kin(robot, theta)
-    if kin is None:
-        return None
-    ia, mp, gk, mpg = _dynamics_constants(robot)
-    (c1, c2, c3), (j1, j2, j3) = kin[0], kin[7]
-    a1, a2, a3 = a
-    x, y, z = _jdot_thd_one(kin, *w)
-    x += j1[0] * a1 + j2[0] * a2 + j3[0] * a3  # p_ddot = J thdd + Jdot thd
-    y += j1[1] * a1 + j2[1] * a2 + j3[1] * a3
-    z += j1[2] * a1 + j2[2] * a2 + j3[2] * a3
-    f1, f2, f3 = _jt(kin[7], x, y, z)
-    return np.array([ia * a1 + mp * f1 - gk * c1 + mpg * j1[2],
-                     ia * a2 + mp * f2 - gk * c2 + mpg * j2[2],
-                     ia * a3 + mp * f3 - gk * c3 + mpg * j3[2]])
+    return None if kin is None else np.array(_inverse_one(robot, kin, *w, *a))
 
 
 def _lean_mass(robot: DeltaRobot, theta: Any) -> NDArray | None:
@@ -466,42 +509,13 @@ def _lean_mass(robot: DeltaRobot, theta: Any) -> NDArray | None:
 
 def _lean_gravity(robot: DeltaRobot, theta: Any) -> NDArray | None:
     kin = _lean_kin(robot, theta)
-    if kin is None:
-        return None
-    _, _, gk, mpg = _dynamics_constants(robot)
-    (c1, c2, c3), (j1, j2, j3) = kin[0], kin[7]
-    return np.array([mpg * j1[2] - gk * c1, mpg * j2[2] - gk * c2, mpg * j3[2] - gk * c3])
+    return None if kin is None else np.array(_gravity_one(robot, kin))
 
 
 def _lean_coriolis(robot: DeltaRobot, theta: Any, theta_dot: Any) -> NDArray | None:
-    """``P = m_p J^T Jdot``, ``Jdot = J_x^{-1} D`` with ``D[i, j] = d_ij (s_i . E_i'')
-    thd_i - (J e_j - d_ij E_i') . (p_dot - E_i' thd_i)`` (``platform_hessian_parts``
-    contracted with ``thd``)."""
     w = _one_pose(theta_dot)
     kin = None if w is None else _lean_kin(robot, theta)
-    if kin is None:
-        return None
-    _, mp, _, _ = _dynamics_constants(robot)
-    de, q, jac, sdd = kin[4], kin[5], kin[7], kin[8]
-    j1, j2, j3 = jac
-    pd = tuple(j1[a] * w[0] + j2[a] * w[1] + j3[a] * w[2] for a in range(3))
-    jdot = []  # columns of Jdot
-    for j in range(3):
-        col = [0.0, 0.0, 0.0]
-        for i in range(3):
-            d, wi = de[i], w[i]
-            v = (pd[0] - d[0] * wi, pd[1] - d[1] * wi, pd[2] - d[2] * wi)
-            g = jac[j]
-            dij = -(g[0] * v[0] + g[1] * v[1] + g[2] * v[2])
-            if i == j:
-                dij += sdd[i] * wi + (d[0] * v[0] + d[1] * v[1] + d[2] * v[2])
-            qi = q[i]
-            col[0] += qi[0] * dij
-            col[1] += qi[1] * dij
-            col[2] += qi[2] * dij
-        jdot.append(col)
-    return np.array([[mp * (jac[r][0] * jdot[c][0] + jac[r][1] * jdot[c][1]
-                            + jac[r][2] * jdot[c][2]) for c in range(3)] for r in range(3)])
+    return None if kin is None else np.array(_coriolis_one(robot, kin, *w))
 
 
 # ---------------------------------------------------------------- equation (14)
