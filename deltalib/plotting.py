@@ -286,10 +286,13 @@ def pose_explorer(robot: DeltaRobot, *, n_samples: int = 1000):
         p = np.array([sliders[c].value for c in "xyz"]) / 1e3
         message, theta = pose_message(robot, p)
         status.value = f"<p>{html.escape(message)}</p>"
+        if theta is None:
+            # no robot to draw: remove the previous pose's figure at once (a
+            # clear_output(wait=True) would keep it until the next figure arrives)
+            output.clear_output()
+            return
         with output:
             output.clear_output(wait=True)
-            if theta is None:
-                return
             fig = plt.figure(figsize=(5, 4.5))
             ax = fig.add_subplot(projection="3d")
             angles = ", ".join(f"{a:.1f}" for a in np.degrees(theta))
@@ -311,7 +314,14 @@ def animation_html(anim: Any, *, default_mode: str = "loop") -> Any:
     ``anim.to_jshtml()`` embeds every frame as an image and adds play buttons, but it
     also links a FontAwesome style sheet from a CDN, which an offline book must not
     load. This returns the same HTML without that link (the buttons keep working; the
-    book's theme ships its own icons).
+    book's theme ships its own icons), made robust for JupyterLab:
+
+    - the picture holds the first frame and its size in the HTML itself, so it shows
+      after "Run All" even in a cell that JupyterLab has not laid out yet (its default
+      windowing mode skips the layout of cells outside the view, and an empty
+      ``<img>`` filled in by script there stays 0 x 0 until the cell is clicked);
+    - the player is created as soon as its elements are in the page (retried until
+      then), so the first click on a button already plays.
 
     Parameters
     ----------
@@ -331,4 +341,35 @@ def animation_html(anim: Any, *, default_mode: str = "loop") -> Any:
 
     html = anim.to_jshtml(default_mode=default_mode)
     html = re.sub(r"<link[^>]*font-awesome[^>]*>", "", html)
+    first = re.search(r'frames\[0\] = "(data:image/png;base64,[^"]*)"', html)
+    if first is not None:
+        data = first.group(1).replace("\\\n", "")
+        width, height = _png_size(data)
+        html = re.sub(
+            r'<img id="(_anim_img\w+)">',
+            lambda m: (f'<img id="{m.group(1)}" src="{data}" width="{width}" '
+                       f'height="{height}" style="width: {width}px; height: {height}px;" '
+                       'alt="animation">'),
+            html, count=1)
+    # create the player once its elements are in the page, not once after 0 ms
+    html = re.sub(
+        r"setTimeout\(function\(\) \{\s*(anim\w+) = new Animation\(frames, img_id, slider_id, "
+        r"(\S+),\s*loop_select_id\);\s*\}, 0\);",
+        lambda m: ("var tries = 0;\n    var start = function() {\n"
+                   "      if (!document.getElementById(slider_id)) {\n"
+                   "        if (++tries < 1200) { setTimeout(start, 50); }\n"
+                   "        return;\n      }\n"
+                   f"      {m.group(1)} = new Animation(frames, img_id, slider_id, {m.group(2)}, "
+                   "loop_select_id);\n    };\n    setTimeout(start, 0);"),
+        html, count=1)
     return HTML(html)
+
+
+def _png_size(data_uri: str) -> tuple[int, int]:
+    """Width and height in pixels of a PNG given as a base64 ``data:`` URI."""
+    import base64
+    import struct
+
+    head = base64.b64decode(data_uri.split(",", 1)[1][:64])
+    width, height = struct.unpack(">II", head[16:24])
+    return int(width), int(height)

@@ -77,3 +77,50 @@ def test_explorer_says_in_plain_words_when_out_of_reach(robot):
 def test_explorer_starts_at_a_reachable_pose_for_every_preset(name):
     explorer = pose_explorer(DeltaRobot.preset(name), n_samples=300)
     assert "joint angles are theta = (" in explorer.status.value
+
+
+def test_explorer_clears_the_figure_of_an_unreachable_pose(robot, monkeypatch):
+    explorer = pose_explorer(robot, n_samples=300)
+    calls = []
+    # (outside a kernel an Output widget records nothing, so watch how it is cleared)
+    monkeypatch.setattr(explorer.output, "clear_output",
+                        lambda wait=False: calls.append("wait" if wait else "now"))
+    explorer.sliders["x"].value = explorer.sliders["x"].max
+    explorer.sliders["y"].value = explorer.sliders["y"].max
+    assert "The platform cannot be at" in explorer.status.value
+    # cleared at once: clear_output(wait=True) would keep the previous pose's picture
+    assert calls[-1] == "now"
+    explorer.sliders["x"].value = 0.0
+    explorer.sliders["y"].value = 0.0
+    assert calls[-1] == "wait"  # a new picture replaces the message without flicker
+
+
+def _small_animation(robot, frames=4):
+    from deltalib.plotting import animate_robot
+
+    t = np.linspace(0.0, 1.0, 12)
+    theta = np.linspace(0.0, 0.3, 12)[:, None] * np.ones(3)
+    return animate_robot(robot, t, theta, frames=frames)
+
+
+def test_animation_html_shows_its_first_frame_without_a_script(robot):
+    import base64
+    import re
+    import struct
+
+    from deltalib.plotting import animation_html
+
+    html = animation_html(_small_animation(robot)).data
+    assert "font-awesome" not in html and "https://" not in html
+    img = re.search(r'<img id="_anim_img\w+" src="([^"]+)" width="(\d+)" height="(\d+)"', html)
+    assert img is not None, "the picture must carry its first frame and its size"
+    src, width, height = img.group(1), int(img.group(2)), int(img.group(3))
+    first = re.search(r'frames\[0\] = "([^"]*)"', html).group(1).replace("\\\n", "")
+    assert src == first
+    png = base64.b64decode(src.split(",", 1)[1])
+    assert png[:8] == b"\x89PNG\r\n\x1a\n"
+    assert struct.unpack(">II", png[16:24]) == (width, height)
+    assert width > 100 and height > 100
+    # the player waits for its elements instead of giving up after one try
+    assert "setTimeout(start, 50)" in html and "}, 0);" not in html
+    assert html.count("data:image/png;base64") == 4 + 1  # the frames and the still
