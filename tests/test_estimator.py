@@ -178,6 +178,8 @@ def test_pbh_hidden_block_is_found(seed, n1, n2):
     A = np.block([[A1, np.zeros((n1, n2))], [rng.normal(size=(n2, n1)), A2]])
     C = np.hstack([rng.normal(size=(1, n1)), np.zeros((1, n2))])
     T = rng.normal(size=(n1 + n2, n1 + n2)) + 3 * np.eye(n1 + n2)  # change of coordinates
+    if np.linalg.cond(T) > 100:
+        return  # an ill-conditioned change of coordinates blurs every rank test
     At, Ct = np.linalg.solve(T, A @ T), C @ T
     found = np.sort_complex(pbh_unobservable_modes(At, Ct, tol=1e-7))
     hidden = np.sort_complex(np.diag(A2).astype(complex))
@@ -185,6 +187,11 @@ def test_pbh_hidden_block_is_found(seed, n1, n2):
         return  # a hidden eigenvalue coinciding with a visible one: ill-conditioned draw
     if np.min(np.abs(np.subtract.outer(np.diag(A2), np.diag(A2))) + np.eye(n2)) < 1e-3:
         return
+    C1 = C[:, :n1]
+    weakest = min(np.linalg.svd(np.vstack([lam * np.eye(n1) - A1, C1]), compute_uv=False).min()
+                  for lam in np.linalg.eigvals(A1))
+    if weakest < 1e-4:
+        return  # a visible mode that is nearly hidden: no clear answer at this tolerance
     assert found.shape == hidden.shape
     assert np.allclose(found, hidden, atol=1e-5)
 

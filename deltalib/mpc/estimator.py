@@ -85,9 +85,10 @@ def pbh_unobservable_modes(
 
     An eigenvalue ``lam`` of ``A`` is unobservable when the Popov-Belevitch-Hautus
     matrix ``[lam I - A; C]`` loses rank. Numerically, eigenvalues closer than
-    ``sqrt(tol)`` (relative) are taken as one, and the rank deficiency of the PBH
-    matrix at their mean (its singular values below ``tol`` times the norm of
-    ``[A; C]``) says how many times that eigenvalue is returned.
+    ``sqrt(tol) * max(1, |lam|)`` are taken as one (a repeated eigenvalue), and the
+    rank deficiency of the PBH matrix at their mean (its singular values below ``tol``
+    times the norm of ``[A; C]``) says how many times that eigenvalue is returned.
+    Two *distinct* eigenvalues closer than that are tested as one.
 
     Parameters
     ----------
@@ -129,12 +130,12 @@ def pbh_unobservable_modes(
         raise ValueError(f"pbh_unobservable_modes: tol must be positive, got {tol!r}")
     eig = np.linalg.eigvals(A)
     scale = max(1.0, float(np.linalg.norm(np.vstack([A, C]), 2)))
-    merge = np.sqrt(tol) * scale
     modes: list[complex] = []
     used = np.zeros(n, dtype=bool)
     for i in range(n):
         if used[i]:
             continue
+        merge = np.sqrt(tol) * max(1.0, abs(eig[i]))
         group = (~used) & (np.abs(eig - eig[i]) <= merge)
         used |= group
         lam = complex(eig[group].mean())
