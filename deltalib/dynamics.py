@@ -60,6 +60,7 @@ energies, :func:`platform_hessian`, :func:`jacobian_derivative` and
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import Any
 
@@ -812,7 +813,13 @@ def nonlinear_plant(robot: DeltaRobot, name: str = "delta_robot") -> ct.Nonlinea
         States ``theta1, theta2, theta3`` (rad) and ``dtheta1, dtheta2, dtheta3``
         (rad/s); inputs ``tau1, tau2, tau3`` (N m); outputs ``theta1, theta2,
         theta3`` (rad). Usable with ``control.input_output_response`` and
-        ``control.linearize``.
+        ``control.linearize``. Its right-hand side takes the one-pose path (see the
+        module docstring). It also carries ``fixed_step(method, t, x, u, h, n)``: ``n``
+        steps of RK4 (``"rk4"``) or of the midpoint method (``"rk2"``) with ``u`` held,
+        the arithmetic of :func:`deltalib.simulation.simulate`'s fixed-step
+        integrators done on Python floats (the same numbers, about 1.6x cheaper than
+        four calls of ``dynamics`` and the NumPy arithmetic between them); it returns
+        None where it has any doubt, and the caller then integrates with ``dynamics``.
 
     Examples
     --------
@@ -849,5 +856,64 @@ def nonlinear_plant(robot: DeltaRobot, name: str = "delta_robot") -> ct.Nonlinea
                params: dict | None) -> NDArray[np.float64]:
         return np.asarray(x, dtype=float)[:3]
 
-    return ct.nlsys(updfcn, outfcn, states=list(STATE_NAMES), inputs=list(INPUT_NAMES),
-                    outputs=list(OUTPUT_NAMES), name=name)
+    plant = ct.nlsys(updfcn, outfcn, states=list(STATE_NAMES), inputs=list(INPUT_NAMES),
+                     outputs=list(OUTPUT_NAMES), name=name)
+    plant.fixed_step = functools.partial(_fixed_step_one, robot)
+    return plant
+
+
+def _fixed_step_one(robot: DeltaRobot, method: str, t: float, x: NDArray[np.float64],
+                    u: NDArray[np.float64], h: float, n: int) -> NDArray[np.float64] | None:
+    """``n`` explicit Runge-Kutta steps of length ``h`` of the robot, on Python floats.
+
+    The arithmetic of ``deltalib.simulation``'s fixed-step integrators (the classical
+    fourth-order method, ``"rk4"``, or the midpoint method, ``"rk2"``, with ``u`` held),
+    operation for operation, on the one-pose dynamics: the same numbers (to the last
+    bit, tests/test_dynamics.py) without the NumPy calls on arrays of six numbers that
+    cost more than the dynamics themselves. ``t`` is unused (the robot is
+    time-invariant). Returns None where any stage is doubtful (the caller then
+    integrates with ``plant.dynamics``), or for anything but float arrays (6,) and (3,)
+    and a method it does not know.
+    """
+    if not (type(x) is np.ndarray and type(u) is np.ndarray and x.dtype == np.float64
+            and u.dtype == np.float64 and x.shape == (6,) and u.shape == (3,)
+            and method in ("rk4", "rk2")):
+        return None
+    q1, q2, q3, w1, w2, w3 = x.tolist()
+    u1, u2, u3 = u.tolist()
+    if not math.isfinite(q1 + q2 + q3 + w1 + w2 + w3 + u1 + u2 + u3):
+        return None
+    one, fwd = _kinematics_one, _forward_one
+    hh, h6 = 0.5 * h, h / 6.0
+    for _ in range(n):
+        kin = one(robot, q1, q2, q3)
+        a = None if kin is None else fwd(robot, kin, w1, w2, w3, u1, u2, u3)
+        if a is None:
+            return None
+        v1, v2, v3 = w1 + hh * a[0], w2 + hh * a[1], w3 + hh * a[2]  # k1 = (w, a)
+        kin = one(robot, q1 + hh * w1, q2 + hh * w2, q3 + hh * w3)
+        b = None if kin is None else fwd(robot, kin, v1, v2, v3, u1, u2, u3)
+        if b is None:
+            return None
+        if method == "rk2":  # x + h k2, k2 = f(x + h/2 k1) = (v, b)
+            q1, q2, q3 = q1 + h * v1, q2 + h * v2, q3 + h * v3
+            w1, w2, w3 = w1 + h * b[0], w2 + h * b[1], w3 + h * b[2]
+            continue
+        z1, z2, z3 = w1 + hh * b[0], w2 + hh * b[1], w3 + hh * b[2]
+        kin = one(robot, q1 + hh * v1, q2 + hh * v2, q3 + hh * v3)
+        c = None if kin is None else fwd(robot, kin, z1, z2, z3, u1, u2, u3)
+        if c is None:
+            return None
+        y1, y2, y3 = w1 + h * c[0], w2 + h * c[1], w3 + h * c[2]
+        kin = one(robot, q1 + h * z1, q2 + h * z2, q3 + h * z3)
+        d = None if kin is None else fwd(robot, kin, y1, y2, y3, u1, u2, u3)
+        if d is None:
+            return None
+        # x + h/6 (k1 + 2 k2 + 2 k3 + k4), k2 = (v, b), k3 = (z, c), k4 = (y, d)
+        q1 = q1 + h6 * (w1 + 2.0 * v1 + 2.0 * z1 + y1)
+        q2 = q2 + h6 * (w2 + 2.0 * v2 + 2.0 * z2 + y2)
+        q3 = q3 + h6 * (w3 + 2.0 * v3 + 2.0 * z3 + y3)
+        w1 = w1 + h6 * (a[0] + 2.0 * b[0] + 2.0 * c[0] + d[0])
+        w2 = w2 + h6 * (a[1] + 2.0 * b[1] + 2.0 * c[1] + d[1])
+        w3 = w3 + h6 * (a[2] + 2.0 * b[2] + 2.0 * c[2] + d[2])
+    return np.array((q1, q2, q3, w1, w2, w3))

@@ -421,3 +421,28 @@ def test_one_pose_path_steps_aside_near_a_parallel_singularity():
     assert kin._kinematics_one(robot, *_NEAR_SINGULAR) is None
     np.testing.assert_array_equal(mass_matrix(robot, _NEAR_SINGULAR),
                                   mass_matrix(robot, _NEAR_SINGULAR[None])[0])
+
+
+@settings(max_examples=60, deadline=None)
+@given(reachable_poses(), fast_rates, fast_rates, st.sampled_from(["rk4", "rk2"]),
+       st.integers(1, 3))
+def test_plant_fixed_step_is_simulates_runge_kutta_to_the_bit(case, thd, x, method, n):
+    """The plant's float integrator does simulate's arithmetic on its dynamics exactly."""
+    from deltalib.simulation import _fixed_step
+
+    robot, theta = case
+    plant = nonlinear_plant(robot)
+    x0, u = np.r_[theta, thd], robot.torque_limit * x / 6
+    fast = plant.fixed_step(method, 0.0, x0, u, 1e-3, n)
+    del plant.fixed_step  # simulate's own NumPy integrator on plant.dynamics
+    np.testing.assert_array_equal(fast, _fixed_step(plant, method, 0.0, x0, u, 1e-3, n))
+
+
+def test_plant_fixed_step_declines_what_it_cannot_do():
+    plant = nonlinear_plant(DeltaRobot())
+    x0, u = np.r_[_NEAR_SINGULAR, np.zeros(3)], np.zeros(3)
+    assert plant.fixed_step("rk4", 0.0, x0, u, 1e-3, 1) is None  # near a singularity
+    x1 = np.r_[np.radians([30.0, 30.0, 30.0]), np.zeros(3)]
+    assert plant.fixed_step("euler", 0.0, x1, u, 1e-3, 1) is None
+    assert plant.fixed_step("rk4", 0.0, x1.astype(np.float32), u, 1e-3, 1) is None
+    assert plant.fixed_step("rk4", 0.0, x1, np.array([np.nan, 0, 0]), 1e-3, 1) is None
