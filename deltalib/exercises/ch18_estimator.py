@@ -388,16 +388,16 @@ def check_slowest_time_constant(func: Callable[..., Any], hint: int = 1) -> bool
         z = np.abs(kf.poles)
         fastest = float(-dt / np.log(z.min()))
         if abs(value - fastest) <= 1e-6 * fastest:
-            return fail(f"for {what} you give the time constant of the fastest pole",
+            return fail(f"for {what}, you give the time constant of the fastest pole",
                         _hint(("the slowest pole is the one closest to the unit circle",
                                "use np.abs(kf.poles).max()"), hint))
         if abs(value - expected / dt) <= 1e-6 * expected / dt:
-            return fail(f"for {what} your time constant is in samples, not seconds",
+            return fail(f"for {what}, your time constant is in samples, not seconds",
                         _hint(("multiply by the sample time", "tau = -dt / ln|z|"), hint))
         if value < 0:
-            return fail(f"for {what} your time constant is negative",
+            return fail(f"for {what}, your time constant is negative",
                         _hint(("ln|z| < 0 for a stable pole", "tau = -dt / ln|z|"), hint))
-        return fail(f"for {what} your time constant is not -dt / ln|z| of the slowest pole",
+        return fail(f"for {what}, your time constant is not -dt / ln|z| of the slowest pole",
                     _hint(("a pole z decays as |z|^k = exp(-k dt / tau)",
                            "tau = -dt / np.log(np.abs(kf.poles).max()); the approximation "
                            "dt / (1 - |z|) is close for |z| near 1 but not equal"), hint))
