@@ -38,6 +38,8 @@ __all__ = [
     "AugmentedModel",
     "CondensedQP",
     "LiftedPrediction",
+    "Limits",
+    "Plan",
     "PredictionMatrices",
     "QPWeights",
     "TerminalCost",
@@ -46,6 +48,7 @@ __all__ = [
     "lifted_prediction",
     "lqr_move_gain",
     "prediction_matrices",
+    "steady_state_maps",
     "terminal_cost",
 ]
 
