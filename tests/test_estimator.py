@@ -211,7 +211,6 @@ def test_pbh_hidden_block_is_found(seed, n1, n2):
         (dict(process_covariance=-np.eye(2)), "positive semidefinite"),
         (dict(measurement_covariance=[[0.0]]), "positive definite"),
         (dict(measurement_covariance=[[np.nan]]), "inf or nan"),
-        (dict(A="abc"), "must be a real matrix"),
         (dict(A=np.zeros((2, 2, 2))), "2-D matrix"),
     ],
 )
@@ -223,6 +222,13 @@ def test_bad_input_raises_a_clear_value_error(kwargs, message):
     with pytest.raises(ValueError, match=message):
         KalmanFilter(args["A"], args["C"], args["process_covariance"],
                      args["measurement_covariance"], **extra)
+
+
+def test_not_numbers_raise_type_error():
+    with pytest.raises(TypeError, match="A must be a real matrix"):
+        KalmanFilter("abc", [[1.0]], [[1.0]], [[1.0]])
+    with pytest.raises(TypeError, match="C must be a real matrix"):
+        pbh_unobservable_modes(np.eye(1), [[object()]])
 
 
 def test_undetectable_pair_names_the_mode():

@@ -35,8 +35,11 @@ def _matrix(value: ArrayLike, name: str) -> NDArray[np.float64]:
     """Return ``value`` as a finite 2-D float array, or raise ValueError naming it."""
     try:
         arr = np.array(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"KalmanFilter: {name} must be a real matrix, got {value!r}") from exc
+    except (TypeError, ValueError) as exc:  # not numbers: a wrong type (house policy)
+        raise TypeError(
+            f"KalmanFilter: {name} must be a real matrix (array_like of numbers), got "
+            f"{type(value).__name__} {value!r:.60}"
+        ) from exc
     if arr.ndim == 0:
         arr = arr.reshape(1, 1)
     if arr.ndim != 2:
@@ -108,6 +111,8 @@ def pbh_unobservable_modes(
 
     Raises
     ------
+    TypeError
+        When ``A`` or ``C`` is not an array of numbers.
     ValueError
         When the shapes do not fit or ``tol`` is not positive.
 
@@ -187,6 +192,8 @@ class KalmanFilter:
 
     Raises
     ------
+    TypeError
+        When a matrix is not an array of numbers.
     ValueError
         When a shape does not fit, a covariance is not symmetric or not (semi)definite,
         ``(A, C)`` is not detectable (the message names the unobservable modes on or
