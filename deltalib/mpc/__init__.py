@@ -9,6 +9,8 @@ The modules, in the order chapters 10-12 and 16-18 teach them:
 * :mod:`~deltalib.mpc.fastpath`: the DAQP step in a handful of operations;
 * :mod:`~deltalib.mpc.solution`: the plan of one step and the solver's error;
 * :mod:`~deltalib.mpc.controller`: :class:`LinearMPC`, composing them;
+* :mod:`~deltalib.mpc.linear_controller`: the MPC without active limits as a
+  :class:`control.StateSpace`, and the loops it closes;
 * :mod:`~deltalib.mpc.terminal_set`: maximal admissible sets (terminal constraints).
 """
 
@@ -22,6 +24,7 @@ from .formulation import (
     lifted_prediction,
     prediction_matrices,
 )
+from .linear_controller import closed_loop, input_loop, unconstrained_controller
 from .solution import MPCSolution, MPCSolverError
 from .terminal_set import (
     AdmissibleSet,
@@ -44,7 +47,9 @@ __all__ = [
     "PredictionMatrices",
     "augmented_model",
     "chebyshev_center",
+    "closed_loop",
     "condense",
+    "input_loop",
     "lifted_prediction",
     "lqr_terminal_set",
     "maximal_admissible_set",
@@ -54,4 +59,5 @@ __all__ = [
     "project_2d",
     "remove_redundant_rows",
     "slice_2d",
+    "unconstrained_controller",
 ]

@@ -48,6 +48,7 @@ from .formulation import (
     prediction_matrices,
 )
 from .formulation import terminal_cost as _terminal
+from .linear_controller import unconstrained_controller
 from .solution import MPCSolution, MPCSolverError
 
 __all__ = ["LinearMPC", "MPCSolution", "MPCSolverError", "prediction_matrices"]
@@ -494,6 +495,20 @@ class LinearMPC:
             reference=(rvec + np.tile(self.y_nominal, p)).reshape(p, ny), x_hat=x_hat,
             slack=plan.slack, cost=plan.cost, solver=solver, status=str(status),
         )
+
+    def unconstrained_controller(self) -> ct.StateSpace:
+        """This MPC as a linear controller, valid while no limit is active.
+
+        See :func:`deltalib.mpc.linear_controller.unconstrained_controller`: a discrete
+        :class:`control.StateSpace` from ``[y; r]`` to ``u`` (deviations from the nominal
+        point, the reference held over the preview) that reproduces :meth:`step` from
+        :meth:`reset` while no limit is active.
+
+        Returns
+        -------
+        control.StateSpace
+        """
+        return unconstrained_controller(self)
 
     @property
     def fast_path(self) -> FastPath | None:
