@@ -76,11 +76,14 @@ sphinx:
     nb_execution_show_tb: true
     napoleon_google_docstring: false
     napoleon_numpy_docstring: true
-    napoleon_use_param: false
-    napoleon_use_rtype: false
+    # one list of parameters: napoleon's fields, which autodoc completes with the
+    # type hints of the documented ones (instead of a second list of its own)
+    napoleon_use_param: true
+    napoleon_use_rtype: true
     napoleon_use_ivar: true
     autodoc_member_order: bysource
     autodoc_typehints: description
+    autodoc_typehints_description_target: documented_params
     # The book is built offline (no intersphinx), so references to classes outside
     # deltalib (numpy, python-control, ...) cannot resolve; deltalib's own still must.
     nitpick_ignore_regex:
@@ -91,4 +94,9 @@ sphinx:
     html_theme_options:
       use_download_button: true
       navigation_with_keys: false
+      # pydata-sphinx-theme 0.17 puts a search field in a top navbar unless this is
+      # set here (it ignores sphinx-book-theme's theme.conf): that navbar is a second
+      # search box and holds a hidden first ".primary-toggle", so the themes' scripts
+      # bound the hidden button and the visible one did nothing on a phone.
+      navbar_persistent: []
       search_bar_text: "Search the book..."

@@ -21,18 +21,22 @@ if os.environ.get("CI"):
     settings.load_profile("ci")
 
 ROOT = Path(__file__).resolve().parents[1]
-BUILD = ROOT / "_build"
+# DELTA_BUILD_DIR names another ``_build`` folder to build into and test (its parent
+# is given to ``--path-output``), e.g. to keep a development build apart.
+BUILD = Path(os.environ.get("DELTA_BUILD_DIR") or ROOT / "_build").resolve()
 HTML = BUILD / "html"
 SCREENSHOTS = BUILD / "screenshots"
 BUILD_COMMAND = ["jupyter-book", "build", ".", "-W", "-n", "--keep-going"]
+if BUILD != (ROOT / "_build").resolve():
+    BUILD_COMMAND += ["--path-output", str(BUILD.parent)]
 
 
 @pytest.fixture(scope="session")
 def book_build() -> subprocess.CompletedProcess:
     """Build the whole book once per test session, warnings as errors.
 
-    Set ``DELTA_BOOK_PREBUILT=1`` to reuse an existing ``_build/html`` while
-    working on the browser tests (never in CI).
+    Set ``DELTA_BOOK_PREBUILT=1`` to reuse an existing ``_build/html`` (or the one
+    in ``DELTA_BUILD_DIR``) while working on the browser tests (never in CI).
     """
     if os.environ.get("DELTA_BOOK_PREBUILT") == "1" and (HTML / "index.html").exists():
         return subprocess.CompletedProcess(BUILD_COMMAND, 0, "prebuilt", "")

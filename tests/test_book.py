@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 import yaml
-from conftest import ROOT, SCREENSHOTS
+from conftest import HTML, ROOT, SCREENSHOTS
 
 BOOK = ROOT / "book"
 
@@ -77,11 +77,15 @@ def _pages() -> list[str]:
     return [f + ".html" for f in toc_files()] + ["genindex.html", "search.html"]
 
 
+DESKTOP, PHONE = 1280, 390
+
+
+@pytest.mark.parametrize("width", [DESKTOP, PHONE], ids=["desktop", "phone"])
 @pytest.mark.parametrize("page", _pages())
-def test_page_in_browser(page, browser, book_server):
-    """Open a page offline and check what a reader would see."""
+def test_page_in_browser(page, width, browser, book_server):
+    """Open a page offline, at desktop and phone width, and check what a reader sees."""
     problems: list[str] = []
-    context = browser.new_context(viewport={"width": 1280, "height": 900})
+    context = browser.new_context(viewport={"width": width, "height": 900})
 
     def route(r):
         if r.request.url.startswith(book_server):
@@ -149,12 +153,22 @@ def test_page_in_browser(page, browser, book_server):
             problems.append(f"'{marker}' shown on the page: ...{where[at - 80: at + 120]}...")
     if failed:
         problems.append(f"requests that failed: {failed}")
+    problems += _layout_problems(pg, width)
+    problems += _axe_problems(pg)
+    SCREENSHOTS.mkdir(parents=True, exist_ok=True)
+    pg.screenshot(path=str(SCREENSHOTS / f"{page.replace('/', '__')}-{width}.png"),
+                  full_page=True)
     if re.match(r"book/\d\d_", page):
         problems += _chapter_problems(pg)
-    SCREENSHOTS.mkdir(parents=True, exist_ok=True)
-    pg.screenshot(path=str(SCREENSHOTS / (page.replace("/", "__") + ".png")), full_page=True)
+    problems += _sidebar_problems(pg, width)
     context.close()
     assert not problems, f"{page}:\n" + "\n".join(problems)
+
+
+def _click_centre(pg, element) -> None:
+    """Click with the mouse at the element's centre (what a reader does)."""
+    box = element.bounding_box()
+    pg.mouse.click(box["x"] + box["width"] / 2, box["y"] + box["height"] / 2)
 
 
 def _chapter_problems(pg) -> list[str]:
@@ -181,18 +195,133 @@ def _chapter_problems(pg) -> list[str]:
         if body.is_visible():
             problems.append(f"solution {label} is shown before it is opened")
             continue
-        # the toggle button (clicking the title's text would follow its link to the
-        # exercise instead)
-        button = sol.query_selector("button.toggle-button")
-        if button is None:
-            problems.append(f"solution {label} has no toggle button")
+        # a reader clicks the title, whose text is a link to the exercise: it must
+        # open the solution, not jump to the exercise
+        title = sol.query_selector(".admonition-title a") or sol.query_selector(
+            ".admonition-title")
+        if title is None:
+            problems.append(f"solution {label} has no title")
             continue
-        button.click()
+        url = pg.url
+        title.scroll_into_view_if_needed()
+        _click_centre(pg, title)
         try:
             body.wait_for_element_state("visible", timeout=3000)
         except Exception:  # noqa: BLE001 - reported below
-            problems.append(f"solution {label} does not open when its button is clicked")
-        button.click()
+            problems.append(f"solution {label} does not open when its title is clicked")
+        if pg.url != url:
+            problems.append(f"clicking solution {label}'s title went to {pg.url}")
+        _click_centre(pg, title)
+        try:
+            body.wait_for_element_state("hidden", timeout=3000)
+        except Exception:  # noqa: BLE001 - reported below
+            problems.append(f"solution {label} does not close on a second click")
+    return problems
+
+
+# Text nodes of the prose (outside code and math) that show TeX or a MyST role
+# instead of rendering it; doubled parentheses around a reference; display equations
+# wider than their box; a page wider than the window; images without a real alt
+# text; check outputs that show a bare True/False.
+_LAYOUT_JS = r"""
+() => {
+  const art = document.querySelector("article") || document.body;
+  const skip = "pre, code, .math, mjx-container, script, style, .highlight, kbd, "
+    + ".cell_input, .cell_output, .MathJax";
+  const walker = document.createTreeWalker(art, NodeFilter.SHOW_TEXT);
+  const raw = [];
+  const texRe = /\\[A-Za-z]+|\{(eq|ref|doc|numref|cite|math|glue|term|py:\w+)\}`|\$[^$\s][^$]*\$/;
+  while (walker.nextNode()) {
+    const n = walker.currentNode;
+    if (n.parentElement && n.parentElement.closest(skip)) continue;
+    if (texRe.test(n.textContent)) raw.push(n.textContent.trim().slice(0, 100));
+  }
+  const doubled = [];
+  art.querySelectorAll("a.reference").forEach(a => {
+    const before = (a.previousSibling && a.previousSibling.textContent) || "";
+    if (/\(\s*\(/.test(before.slice(-3) + a.textContent.slice(0, 1)))
+      doubled.push(before.slice(-20) + a.textContent);
+  });
+  const wideEq = Array.from(art.querySelectorAll("div.math mjx-container[display='true']"))
+    .filter(c => c.scrollWidth > c.clientWidth + 1)
+    .map(c => (c.closest("div.math").id || "?") + ` (${c.scrollWidth} px in ${c.clientWidth})`);
+  const badAlt = Array.from(art.querySelectorAll("img"))
+    .filter(i => !i.alt.trim() || /\.(png|jpe?g|svg|gif)$|_images\//i.test(i.alt))
+    .map(i => i.alt || i.src.slice(0, 60));
+  const bare = Array.from(art.querySelectorAll("div.cell_output"))
+    .filter(e => /^(True|False)$/.test(e.innerText.trim()))
+    .map(e => e.closest(".cell") ? e.closest(".cell").innerText.slice(0, 80) : "?");
+  return {raw, doubled, wideEq, badAlt, bare,
+          overflow: document.documentElement.scrollWidth - window.innerWidth};
+}
+"""
+
+
+def _layout_problems(pg, width) -> list[str]:
+    found = pg.evaluate(_LAYOUT_JS)
+    problems = []
+    if found["raw"]:
+        problems.append(f"raw TeX or MyST roles in the prose: {found['raw'][:5]}")
+    if found["doubled"]:
+        problems.append(f"references in doubled parentheses: {found['doubled'][:5]}")
+    if found["overflow"] > 0:
+        problems.append(f"the page scrolls sideways by {found['overflow']} px at {width} px")
+    if found["badAlt"]:
+        problems.append(f"images without a real alt text: {found['badAlt'][:5]}")
+    if found["bare"]:
+        problems.append(f"check outputs showing a bare True/False: {found['bare'][:3]}")
+    return problems
+
+
+def _sidebar_problems(pg, width) -> list[str]:
+    """The navigation opens from its button (a dialog on a phone, a fold on desktop)."""
+    toggle = pg.query_selector("button.primary-toggle")
+    if toggle is None or not toggle.is_visible():
+        return [f"no visible button for the navigation at {width} px"]
+    pg.evaluate("window.scrollTo(0, 0)")
+    toggle.click()
+    problems = []
+    if width == PHONE:
+        try:
+            pg.wait_for_selector("#pst-primary-sidebar-modal[open] .bd-docs-nav",
+                                 state="visible", timeout=3000)
+        except Exception:  # noqa: BLE001 - reported below
+            problems.append("the navigation does not open from its button on a phone")
+        pg.keyboard.press("Escape")
+    else:
+        hidden = pg.evaluate("document.querySelector('#pst-primary-sidebar')"
+                             ".classList.contains('pst-sidebar-hidden')")
+        if not hidden:
+            problems.append("the navigation button does not fold the sidebar on desktop")
+        toggle.click()
+    return problems
+
+
+# Violations that belong to the theme or toolchain, not to the book, with the reason.
+# (Each is matched by rule and by a CSS selector of the offending element.)
+THEME_VIOLATIONS: dict[tuple[str, str], str] = {}
+
+
+def _axe_problems(pg) -> list[str]:
+    """An axe-core audit of the page (axe served from the Python package, offline)."""
+    from axe_playwright_python.base import AXE_SCRIPT
+
+    pg.evaluate(AXE_SCRIPT)
+    # (no preload: axe would fetch the style sheets again, resolving their @import
+    # against the page, which 404s)
+    result = pg.evaluate("axe.run(document, {resultTypes: ['violations'], preload: false})")
+    problems = []
+    for v in result["violations"]:
+        if v["impact"] not in ("serious", "critical"):
+            continue
+        nodes = [n for n in v["nodes"]
+                 if not any(v["id"] == rule and pg.evaluate(
+                     "([t, s]) => { const e = document.querySelector(t);"
+                     " return !!(e && e.closest(s)); }", [n["target"][0], where])
+                     for rule, where in THEME_VIOLATIONS)]
+        if nodes:
+            problems.append(f"axe {v['impact']} {v['id']} ({v['help']}): "
+                            + "; ".join(n["html"][:100] for n in nodes[:3]))
     return problems
 
 
@@ -235,7 +364,7 @@ def test_animations_play_in_the_static_html(browser, book_server):
     """The book's animations (pick-and-place, closed-loop step) are present and play."""
     found = []
     for f in toc_files():
-        html = (ROOT / "_build" / "html" / f"{f}.html")
+        html = HTML / f"{f}.html"
         if not html.exists() or 'class="animation"' not in html.read_text():
             continue
         context, pg = _open(browser, book_server, f + ".html")
@@ -250,3 +379,50 @@ def test_animations_play_in_the_static_html(browser, book_server):
             found.append(f)
         context.close()
     assert len(found) >= 2, f"expected at least two animations in the book, found {found}"
+
+
+def _bookfixes():
+    import importlib
+    import sys
+
+    sys.path.insert(0, str(BOOK / "_ext"))
+    try:
+        return importlib.import_module("bookfixes")
+    finally:
+        sys.path.pop(0)
+
+
+def test_alt_text_is_the_captions_first_sentence():
+    alt_text = _bookfixes().alt_text
+    assert alt_text("Energy of the robot.  Potential energy turns.") == "Energy of the robot."
+    assert alt_text("No full stop here") == "No full stop here"
+    long = alt_text("word " * 100, limit=50)
+    assert len(long) <= 51 and long.endswith("…") and not long.startswith(" ")
+    assert alt_text("") == ""
+
+
+def test_accessible_body_mends_animation_and_citation_markup():
+    fix = _bookfixes().accessible_body
+    body = ('<img id="_anim_imgab12" src="x.png"><input id="_anim_sliderab12" type="range">'
+            '<div role="list" class="citation-list">')
+    out = fix(body)
+    assert 'id="_anim_imgab12" alt="' in out
+    assert 'id="_anim_sliderab12" aria-label="' in out
+    assert 'role="list"' not in out
+    assert fix(out) == out  # mending twice changes nothing
+    kept = '<img id="_anim_imgcd" alt="mine">'
+    assert fix(kept) == kept
+
+
+def test_png_size_and_dpi_reads_matplotlibs_header(tmp_path):
+    from matplotlib.figure import Figure  # no pyplot: the backend is left alone
+
+    png_size_and_dpi = _bookfixes().png_size_and_dpi
+    fig = Figure(figsize=(3, 2))
+    for dpi in (100, 200):
+        fig.savefig(tmp_path / f"f{dpi}.png", dpi=dpi)
+        width, height, found = png_size_and_dpi((tmp_path / f"f{dpi}.png").read_bytes())
+        assert (width, height) == (3 * dpi, 2 * dpi)
+        assert found == pytest.approx(dpi, rel=1e-3)
+    with pytest.raises(ValueError):
+        png_size_and_dpi(b"GIF89a" + bytes(30))

@@ -1,13 +1,35 @@
-"""Local Sphinx fixes for an offline book.
+"""Local Sphinx fixes for an offline book that reads well on every screen.
 
-Jupyter Book 1 always loads ``sphinx_thebe``. Its ``init_thebe_core`` handler runs
-twice per build, so every page declared ``const THEBE_JS_URL`` twice (a JavaScript
-``SyntaxError`` on each page) and pointed at a CDN. The book has no live kernels
-(``launch_buttons.thebe: false``), so this extension drops thebe's scripts from every
-page.
+* Jupyter Book 1 always loads ``sphinx_thebe``. Its ``init_thebe_core`` handler runs
+  twice per build, so every page declared ``const THEBE_JS_URL`` twice (a JavaScript
+  ``SyntaxError`` on each page) and pointed at a CDN. The book has no live kernels
+  (``launch_buttons.thebe: false``), so this extension drops thebe's scripts.
+* The book's own style sheet ``book/_static/book.css`` (phones, wide equations,
+  wrapped outputs, print) is served and linked from every page.
+* A figure's image gets its caption as alt text (Sphinx would otherwise write the
+  image's file path, which a screen reader reads out).
+* The notebooks draw their figures at 200 dpi (``book/matplotlibrc``) for sharp
+  text on high-density screens; each PNG is shown at 100 CSS px per inch of figure,
+  the size it had at 100 dpi, so that its text keeps its size.
+* Every notebook page offers the executed notebook (outputs and figures included)
+  for download beside its source ``.ipynb``.
+* Two pieces of generated markup fail an accessibility audit and are mended in the
+  page body: matplotlib's animation player (a frame image without alt text, a slider
+  without a label) and docutils' citation list (``role="list"`` whose entries are
+  not list items).
 """
 
 from __future__ import annotations
+
+import re
+import shutil
+import struct
+from pathlib import Path
+
+from docutils import nodes
+
+STATIC = Path(__file__).resolve().parents[1] / "_static"
+EXECUTED = "_executed"  # folder of the HTML output that holds the executed notebooks
 
 
 def _is_thebe(script) -> bool:
@@ -22,6 +44,168 @@ def _drop_thebe(app, pagename, templatename, context, doctree):
         context["script_files"] = [s for s in scripts if not _is_thebe(s)]
 
 
+def _serve_static(app, config):
+    """Serve ``book/_static`` (the book's CSS) with the build."""
+    if str(STATIC) not in [str(p) for p in config.html_static_path]:
+        config.html_static_path.append(str(STATIC))
+
+
+def alt_text(caption: str, limit: int = 250) -> str:
+    """A figure's alt text from its caption: the first sentence, at most ``limit`` chars.
+
+    Parameters
+    ----------
+    caption : str
+        The caption's plain text.
+    limit : int, optional
+        The longest alt text returned; a longer first sentence is cut at a word.
+
+    Returns
+    -------
+    str
+        The alt text (empty if the caption is).
+    """
+    text = " ".join(caption.split())
+    end = text.find(". ")
+    first = text if end < 0 else text[: end + 1]
+    if len(first) > limit:
+        first = first[:limit].rsplit(" ", 1)[0] + "…"
+    return first
+
+
+def _is_file_name(alt: str, uri: str) -> bool:
+    return not alt or alt == uri or alt.rsplit("/", 1)[-1] == uri.rsplit("/", 1)[-1]
+
+
+def _caption_alt_text(app, doctree, docname):
+    """Give every figure's images its caption as alt text."""
+    for figure in doctree.findall(nodes.figure):
+        captions = list(figure.findall(nodes.caption))
+        if not captions:
+            continue
+        alt = alt_text(captions[0].astext())
+        for image in figure.findall(nodes.image):
+            if alt and _is_file_name(image.get("alt", ""), image.get("uri", "")):
+                image["alt"] = alt
+
+
+CSS_PX_PER_INCH = 100  # the size a figure is shown at, per inch of its figsize
+
+
+def png_size_and_dpi(data: bytes) -> tuple[int, int, float | None]:
+    """Width and height in pixels of a PNG, and its resolution in dots per inch.
+
+    Parameters
+    ----------
+    data : bytes
+        The PNG file's bytes (its first chunks suffice).
+
+    Returns
+    -------
+    tuple of (int, int, float or None)
+        Width, height, and the dpi from the ``pHYs`` chunk (None if it has none or
+        its unit is not the metre).
+    """
+    if data[:8] != b"\x89PNG\r\n\x1a\n":
+        raise ValueError("not a PNG")
+    width, height = struct.unpack(">II", data[16:24])
+    at = 8
+    while at + 8 <= len(data):
+        length, kind = struct.unpack(">I4s", data[at: at + 8])
+        if kind == b"pHYs":
+            ppu_x, _, unit = struct.unpack(">IIB", data[at + 8: at + 17])
+            return width, height, (ppu_x * 0.0254 if unit == 1 else None)
+        if kind == b"IDAT":
+            break
+        at += 12 + length
+    return width, height, None
+
+
+def _figure_sizes(app, doctree, docname):
+    """Show a high-dpi PNG at 100 CSS px per inch (its size at 100 dpi)."""
+    for image in doctree.findall(nodes.image):
+        uri = image.get("uri", "")
+        if not uri.endswith(".png") or "width" in image or "scale" in image:
+            continue
+        path = Path(app.srcdir) / uri
+        if not path.is_file():
+            continue
+        with path.open("rb") as f:
+            head = f.read(4096)
+        try:
+            width, _, dpi = png_size_and_dpi(head)
+        except (ValueError, struct.error):
+            continue
+        if dpi and dpi > CSS_PX_PER_INCH * 1.2:
+            image["width"] = f"{round(width * CSS_PX_PER_INCH / dpi)}px"
+
+
+def _executed_notebook_button(app, pagename, templatename, context, doctree):
+    """Offer the executed notebook beside the source ``.ipynb`` download."""
+    if not context.get("ipynb_source"):
+        return
+    executed = Path(app.outdir).parent / "jupyter_execute" / f"{pagename}.ipynb"
+    if not executed.exists():
+        return
+    target = Path(app.outdir) / EXECUTED / f"{pagename}.ipynb"
+    target.parent.mkdir(parents=True, exist_ok=True)
+    shutil.copyfile(executed, target)
+    url = f"{context['pathto'](EXECUTED, 1)}/{pagename}.ipynb"
+    for group in context.get("header_buttons", []):
+        if group.get("label") != "download-buttons":
+            continue
+        buttons = group["buttons"]
+        where = next(
+            (i + 1 for i, b in enumerate(buttons) if b.get("label") == "download-notebook-button"),
+            0,
+        )
+        buttons.insert(where, {
+            "type": "link",
+            "url": url,
+            "text": ".ipynb with outputs",
+            "tooltip": "Download the executed notebook, with its outputs and figures",
+            "icon": "fas fa-chart-line",
+            "label": "download-executed-notebook-button",
+        })
+
+
+_ANIM_IMG = re.compile(r'<img id="_anim_img(\w+)"(?![^>]*\balt=)')
+_ANIM_SLIDER = re.compile(r'<input id="_anim_slider(\w+)"(?![^>]*\baria-label=)')
+
+
+def accessible_body(body: str) -> str:
+    """Mend generated markup that an accessibility audit rejects.
+
+    Parameters
+    ----------
+    body : str
+        A page's HTML body.
+
+    Returns
+    -------
+    str
+        The body with alt text on animation frames, a label on animation sliders
+        and no ``role="list"`` on citation lists.
+    """
+    body = _ANIM_IMG.sub(
+        r'<img id="_anim_img\1" alt="Animation frame (the buttons below play it)"', body
+    )
+    body = _ANIM_SLIDER.sub(r'<input id="_anim_slider\1" aria-label="Animation frame"', body)
+    return body.replace('<div role="list" class="citation-list">', '<div class="citation-list">')
+
+
+def _mend_body(app, pagename, templatename, context, doctree):
+    if "body" in context:
+        context["body"] = accessible_body(context["body"])
+
+
 def setup(app):
+    app.connect("config-inited", _serve_static)
+    app.add_css_file("book.css")
+    app.connect("doctree-resolved", _caption_alt_text)
+    app.connect("doctree-resolved", _figure_sizes)
     app.connect("html-page-context", _drop_thebe, priority=900)
+    app.connect("html-page-context", _mend_body)
+    # after sphinx-book-theme's header buttons (priority 501)
+    app.connect("html-page-context", _executed_notebook_button, priority=600)
     return {"parallel_read_safe": True, "parallel_write_safe": True}
