@@ -474,3 +474,62 @@ def test_prestabilised_and_plain_condensing_give_the_same_optimum(terminal):
 def test_long_plain_horizon_names_conditioning_not_weights():
     with pytest.raises(ValueError, match="numerically singular.*unstable.*prestabilised"):
         controller(horizon=100, control_horizon=100, condensing="plain")
+
+
+def _nominal_run(ctrl, x0, r, n):
+    """The controller on its own (discrete) model, estimator started at the true state."""
+    A, B, C = ctrl.plant_discrete
+    ctrl.reset(x_pred=x0)
+    x, costs, us = np.array(x0, dtype=float), [], []
+    for _ in range(n):
+        u = ctrl.step(C @ x, r)
+        costs.append(ctrl.last_solution.cost)
+        us.append(u)
+        x = A @ x + B @ u
+    return np.array(costs), np.array(us), x
+
+
+@pytest.mark.parametrize("backend", ["qp", "cvxpy"])
+def test_terminal_constraint_backends_agree_and_the_set_holds(backend):
+    kw = dict(horizon=8, control_horizon=8, terminal_cost="dare", terminal_constraint=True)
+    a = controller(**kw)
+    b = controller(backend="cvxpy", **kw) if backend == "qp" else controller(**kw)
+    assert a.qp.terminal_set is not None and a.qp.n_upper >= len(a.qp.terminal_set[1])
+    rng = np.random.default_rng(5)
+    for _ in range(6):
+        y, r = rng.normal(size=3), rng.normal(scale=8, size=3)
+        np.testing.assert_allclose(a.step(y, r), b.step(y, r), atol=1e-6)
+    # the planned terminal state lies in the set (deviation from the target)
+    qp, sol = a.qp, a.last_solution
+    X0 = np.concatenate([sol.x_hat, sol.u[0] - sol.du[0] - a.u_nominal])
+    lo, hi = qp.bounds(np.concatenate([X0, (sol.reference - a.y_nominal).ravel(), [1.0]]))
+    z = np.linalg.lstsq(qp.prediction.D_z, sol.du.ravel() - qp.prediction.D_x @ X0,
+                        rcond=None)[0]
+    rows = qp.A_con[:, : z.size] @ z
+    assert np.all(rows <= hi + 1e-6)
+
+
+def test_terminal_constraint_nominal_cost_decreases_and_stays_feasible():
+    """Recursive feasibility and the value function as a Lyapunov function, on the
+    nominal model from a feasible start with tight torque limits."""
+    ctrl = controller(horizon=12, control_horizon=12, terminal_cost="dare",
+                      terminal_constraint=True, u_min=-1.0, u_max=1.0, disturbance_model=None)
+    x0 = np.zeros(ctrl.nx_plant)
+    x0[:3] = [0.02, -0.01, 0.015]
+    costs, us, x = _nominal_run(ctrl, x0, np.zeros(3), 40)
+    assert np.all(np.diff(costs) <= 1e-7 * max(1.0, costs[0]))
+    assert np.abs(us).max() <= 1.0 + 1e-9
+    assert np.abs(x).max() < 1e-3 * np.abs(x0).max() + 1e-9
+
+
+def test_terminal_constraint_needs_its_settings():
+    with pytest.raises(ValueError, match='needs terminal_cost="dare"'):
+        controller(horizon=6, control_horizon=6, terminal_constraint=True)
+    with pytest.raises(ValueError, match="control_horizon = horizon"):
+        controller(terminal_cost="dare", terminal_constraint=True)
+    with pytest.raises(ValueError, match="cannot be computed"):
+        controller(horizon=6, control_horizon=6, terminal_cost="dare", terminal_constraint=True,
+                   u_min=None, u_max=None, du_max=None)
+    with pytest.raises(ValueError, match="smaller terminal_margin"):
+        controller(horizon=6, control_horizon=6, terminal_cost="dare", terminal_constraint=True,
+                   terminal_margin=3.0)

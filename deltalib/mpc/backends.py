@@ -243,6 +243,9 @@ def cvxpy_problem(qp: CondensedQP, limits: Any) -> CvxpyProblem:
         xi_end = cp.hstack([x_end[: nx - nd], x_end[nx:]])
         xi_s = t.target_r @ ref[(p - 1) * ny:] - t.target_d @ x_hat[nx - nd:]
         cost += cp.sum_squares(t.factor @ (xi_end - xi_s))
+        if qp.terminal_set is not None:  # xi(k+p) - xi_s in the terminal set
+            G, g = qp.terminal_set
+            constraints.append(G @ (xi_end - xi_s) <= g)
     problem = cp.Problem(cp.Minimize(cost), constraints)
     return CvxpyProblem(problem=problem, x_hat=x_hat, u_prev=u_prev, ref=ref, z=z, eps=eps)
 

@@ -50,6 +50,7 @@ from .formulation import (
 from .formulation import terminal_cost as _terminal
 from .linear_controller import unconstrained_controller
 from .solution import MPCSolution, MPCSolverError
+from .terminal_set import lqr_terminal_set
 
 __all__ = ["LinearMPC", "MPCSolution", "MPCSolverError", "prediction_matrices"]
 
@@ -191,6 +192,18 @@ class LinearMPC:
         ``"dare"``: add the infinite-horizon cost-to-go beyond step ``p`` from the
         Riccati equation (:func:`control.dare`) of the same cost written on the state
         ``[x; u(k-1)]`` with input ``du`` (see Notes).
+    terminal_constraint : bool, default False
+        Constrain the predicted terminal state to the maximal admissible set of the LQR
+        law that the DARE terminal cost belongs to (:func:`~deltalib.mpc.lqr_terminal_set`
+        on ``xi = [x_plant; u(k-1)]``, in deviation from the steady-state target that the
+        reference and the disturbance estimate imply). Needs ``terminal_cost="dare"``,
+        ``control_horizon == horizon`` and finite input or rate limits. See Notes for what
+        it guarantees.
+    terminal_margin : float or array_like, optional
+        How far (N m, per input) the steady-state input of a target may lie from
+        ``u_nominal`` while the terminal set stays admissible: the set is computed once,
+        for the input limits tightened by this margin. Default: a fifth of each input's
+        half range.
     backend : {"qp", "cvxpy"}, default "qp"
         ``"qp"``: the condensed QP solved by DAQP (fast path); ``"cvxpy"``: the same QP
         written with cvxpy Parameters (readable, shown in the book). DAQP, a dual
@@ -285,6 +298,17 @@ class LinearMPC:
     steady state that holds the outputs at the last reference row given the current
     disturbance estimate. It needs positive rate weights.
 
+    *Terminal constraint.* With ``terminal_cost="dare"`` and ``terminal_constraint=True``
+    (and ``m = p``), the nominal closed loop (model = plant, no disturbance, a constant
+    reference whose steady-state input lies within ``terminal_margin`` of the nominal
+    one) is recursively feasible, so a QP that is feasible once stays feasible, and
+    asymptotically stable (Mayne et al., 2000): the plan shifted by one sample with the
+    LQR move appended is feasible and costs less. It guarantees nothing under model
+    mismatch or unmeasured disturbances (the estimate moves the target), and soft
+    output limits are not part of the set. The constraint is hard: from a state outside
+    its feasible region (the region of attraction) the QP is infeasible, and the step
+    raises :class:`MPCSolverError`.
+
     *By hand.* The condensed QP (Hessian, linear term, bounds) is written here with
     numpy because DAQP takes dense matrices; it is the same problem cvxpy builds, and
     the tests check that both give the same moves.
@@ -325,6 +349,8 @@ class LinearMPC:
         cvxpy_solver: str = "CLARABEL",
         solver_options: dict | None = None,
         condensing: str = "auto",
+        terminal_constraint: bool = False,
+        terminal_margin: float | ArrayLike | None = None,
     ):
         self.dt = dt = positive_float(dt, "dt", _WHERE, unit="s")
         self.horizon = p = positive_int(horizon, "horizon", _WHERE)
@@ -394,8 +420,13 @@ class LinearMPC:
                 term = _terminal(aug, w)
             except ValueError as exc:
                 raise ValueError(f'LinearMPC: terminal_cost="dare": {exc}') from exc
+        self.terminal_constraint = bool(terminal_constraint)
+        tset = None
+        if self.terminal_constraint:
+            tset = self._terminal_set(term, limits, terminal_margin)
         try:
-            self.qp = qp = condense(aug, p, m, w, limits, terminal=term, condensing=condensing)
+            self.qp = qp = condense(aug, p, m, w, limits, terminal=term, condensing=condensing,
+                                    terminal_set=tset)
         except ValueError as exc:
             raise ValueError(f'LinearMPC: condensing="{condensing}": {exc}') from exc
         self.condensing = condensing
@@ -412,6 +443,40 @@ class LinearMPC:
             self._fast = None
         self._yshape = (ny,)
         self.reset()
+
+    def _terminal_set(self, term, limits: Limits, margin) -> tuple[NDArray, NDArray]:
+        """The LQR law's maximal admissible set for the tightened input limits."""
+        if term is None:
+            raise ValueError('LinearMPC: terminal_constraint needs terminal_cost="dare" (the'
+                             " terminal set belongs to the LQR law of that cost)")
+        if self.control_horizon != self.horizon:
+            raise ValueError(
+                "LinearMPC: terminal_constraint needs control_horizon = horizon (with"
+                " inputs held after m moves the LQR tail is not a feasible plan)"
+            )
+        half = 0.5 * (limits.u_max - limits.u_min)
+        default = np.where(np.isfinite(half), 0.2 * half, 0.0)
+        c = per_channel(margin, self.nu, "terminal_margin", _WHERE, default=0.0)
+        c = default if margin is None else c
+        lo, hi = limits.u_min + c, limits.u_max - c
+        if np.any(lo >= 0) or np.any(hi <= 0):
+            raise ValueError(
+                f"LinearMPC: terminal_margin {c} leaves no room inside the input limits"
+                " (the nominal input must stay strictly inside the tightened limits);"
+                " give a smaller terminal_margin"
+            )
+        Axi = np.block([[self.plant_discrete[0], self.plant_discrete[1]],
+                        [np.zeros((self.nu, self.nx_plant)), np.eye(self.nu)]])
+        Bxi = np.vstack([self.plant_discrete[1], np.eye(self.nu)])
+        try:
+            aset = lqr_terminal_set(Axi, Bxi, term.gain, du_max=limits.du_max, u_min=lo,
+                                    u_max=hi)
+        except ValueError as exc:
+            raise ValueError(
+                f"LinearMPC: the terminal set cannot be computed: {exc}. Give finite input"
+                " or rate limits, or drop terminal_constraint"
+            ) from exc
+        return np.asarray(aset.G), np.asarray(aset.g)
 
     # ------------------------------------------------------------------ the loop
     def reset(self, x_pred: ArrayLike | None = None, u_prev: ArrayLike | None = None) -> None:

@@ -517,6 +517,8 @@ class CondensedQP:
     soft : bool
         Whether ``z`` ends with the slack.
     condensing : {"plain", "prestabilised"}
+    terminal_set : tuple (G, g) or None
+        The terminal constraint ``G (xi(k+p) - xi_s) <= g`` (upper-only rows, last).
     """
 
     H: NDArray[np.float64]
@@ -534,6 +536,7 @@ class CondensedQP:
     terminal: TerminalCost | None
     soft: bool
     condensing: str
+    terminal_set: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
 
     @property
     def nz(self) -> int:
@@ -652,7 +655,8 @@ class Limits:
 
 def condense(model: AugmentedModel, horizon: int, control_horizon: int, weights: QPWeights,
              limits: Limits, *, terminal: TerminalCost | None = None,
-             condensing: str = "plain") -> CondensedQP:
+             condensing: str = "plain",
+             terminal_set: tuple[NDArray, NDArray] | None = None) -> CondensedQP:
     """Build the MPC's QP (see :class:`CondensedQP`).
 
     Parameters
@@ -667,6 +671,9 @@ def condense(model: AugmentedModel, horizon: int, control_horizon: int, weights:
     condensing : {"plain", "prestabilised"}, default "plain"
         The variables of the QP: the moves, or the corrections to the LQR moves (see
         the module's docstring). Same optimum; better conditioning when pre-stabilised.
+    terminal_set : tuple (G, g), optional
+        A terminal constraint ``G (xi(k+p) - xi_s) <= g`` on the terminal state's
+        deviation from the steady-state target (needs ``terminal``, for ``xi_s``).
 
     Returns
     -------
@@ -760,6 +767,18 @@ def condense(model: AugmentedModel, horizon: int, control_horizon: int, weights:
         inf = np.full(p * ny, np.inf)
         add(pr.Y_z, pr.Y_x, ylo, inf, slack_coef=1.0)  # y + eps >= y_min
         add(pr.Y_z, pr.Y_x, -inf, yhi, slack_coef=-1.0)  # y - eps <= y_max
+    if terminal_set is not None:
+        if terminal is None:
+            raise ValueError("condense: a terminal set needs the terminal cost's target maps")
+        Gt, gt = (np.asarray(a, dtype=float) for a in terminal_set)
+        E_x, E_z, E_r = _terminal_maps(pr, terminal, nx, nu)
+        Mr = np.zeros((Gt.shape[0], p * ny))
+        Mr[:, (p - 1) * ny:] = Gt @ E_r
+        hi_maps = on_s(-Gt @ E_x, Mr, gt, rows=Gt.shape[0])
+        for r in range(Gt.shape[0]):
+            row = np.zeros(nz)
+            row[:nv] = Gt[r] @ E_z
+            upper.append((row, None, hi_maps[r]))
     rows = two + lower + upper
     A_con = np.array([r[0] for r in rows]).reshape(len(rows), nz)
     L = np.array([r[1] for r in two + lower]).reshape(len(two) + len(lower), ns)
@@ -767,4 +786,4 @@ def condense(model: AugmentedModel, horizon: int, control_horizon: int, weights:
     return CondensedQP(H=H, F=F, A_con=A_con, L=L, U=U, n_two=len(two),
                        n_lower=len(lower), n_upper=len(upper), z_lower=z_lower,
                        z_upper=z_upper, prediction=pr, weights=weights, terminal=terminal,
-                       soft=soft, condensing=condensing)
+                       soft=soft, condensing=condensing, terminal_set=terminal_set)
