@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 import re
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, Protocol
@@ -22,17 +23,64 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import solve_ivp
 
-__all__ = ["Controller", "SimulationResult", "simulate", "unit_from_name"]
+from .validation import MAX_SAMPLES, positive_float, positive_int
+
+__all__ = [
+    "OPTIONAL_CONTROLLER_ATTRIBUTES",
+    "Controller",
+    "Recorder",
+    "SimulationResult",
+    "StepLog",
+    "simulate",
+    "unit_from_name",
+]
 
 
 class Controller(Protocol):
-    """What :func:`simulate` needs from a controller."""
+    """What :func:`simulate` needs from a controller, and what else it reads if present.
+
+    Required:
+
+    ``dt`` : float
+        The sample time in s (a positive number): the controller runs at
+        ``t[k] = k dt``.
+    ``step(y, r) -> u``
+        One control step: the measured output ``y`` (shape (ny,)) and the reference
+        ``r`` (shape (ny,), or the preview (p, ny) for a controller with a ``horizon``
+        p > 1) in, the plant input ``u`` (nu numbers) out.
+
+    Optional (read with :func:`getattr`; a controller without them still runs):
+
+    ``reset()``
+        Called before the run when ``simulate(..., reset=True)`` (the default).
+    ``horizon`` : int
+        The prediction horizon p: with a reference function and ``preview=True``,
+        ``step`` gets ``r(t[k] + dt), ..., r(t[k] + p dt)``.
+    ``nu``, ``ny`` : int
+        Checked against the plant's numbers of inputs and outputs before the run.
+    ``u_min``, ``u_max``, ``du_max`` : array_like
+        The controller's limits, copied into the :class:`SimulationResult` (for its
+        plot and for checks).
+
+    :class:`~deltalib.mpc.LinearMPC`, :class:`~deltalib.robot_mpc.RobotMPC`,
+    :class:`~deltalib.tuning.ClippedLQR` and :class:`Recorder` have all of them
+    (ClippedLQR no ``horizon``: it uses the current reference only).
+    """
 
     dt: float
 
-    def step(self, y: NDArray, r: NDArray) -> NDArray: ...  # noqa: D102
+    def step(self, y: NDArray, r: NDArray) -> NDArray:
+        """One control step: output and reference in, input out."""
+        ...
 
-    def reset(self) -> None: ...  # noqa: D102
+    def reset(self) -> None:
+        """Forget the past (optional for :func:`simulate`)."""
+        ...
+
+
+#: The attributes of a controller that :func:`simulate` reads when they exist.
+OPTIONAL_CONTROLLER_ATTRIBUTES: tuple[str, ...] = (
+    "reset", "horizon", "nu", "ny", "u_min", "u_max", "du_max")
 
 
 _UNIT_SUFFIXES = {
@@ -162,6 +210,152 @@ class SimulationResult:
         return fig
 
 
+# ------------------------------------------------------------------ per-step records
+class StepLog:
+    """What a controller reports after each step: its time, disturbance estimate, slack.
+
+    :func:`simulate` keeps the signals ``t, y, u, r, x, d``; a :class:`StepLog` keeps,
+    per step, what only the controller knows. It is the one per-step recorder of
+    deltalib: :class:`Recorder` fills one around any controller, and
+    :class:`~deltalib.robot_mpc.RobotMPC` fills its own.
+
+    Attributes
+    ----------
+    step_times : list of float
+        Wall-clock time of each step in s (for cost comparisons; never asserted in
+        tests).
+    disturbances : list of ndarray
+        The controller's ``disturbance_estimate`` after each step (an empty array
+        when it has none).
+    slacks : list of float
+        The slack of the controller's ``last_solution`` after each step (0 when it has
+        none).
+    """
+
+    def __init__(self) -> None:
+        self.clear()
+
+    def clear(self) -> None:
+        """Forget every record."""
+        self.step_times: list[float] = []
+        self.disturbances: list[NDArray[np.float64]] = []
+        self.slacks: list[float] = []
+
+    def record(self, controller: Any, seconds: float) -> None:
+        """Append what ``controller`` reports after a step that took ``seconds`` s.
+
+        Parameters
+        ----------
+        controller : object
+            Read for ``disturbance_estimate`` and ``last_solution.slack`` (if present).
+        seconds : float
+            The wall-clock time of the step.
+        """
+        d = getattr(controller, "disturbance_estimate", None)
+        self.disturbances.append(np.zeros(0) if d is None else np.array(d, dtype=float))
+        sol = getattr(controller, "last_solution", None)
+        self.slacks.append(0.0 if sol is None else float(sol.slack))
+        self.step_times.append(float(seconds))
+
+    def __len__(self) -> int:
+        return len(self.step_times)
+
+    @property
+    def disturbance(self) -> NDArray[np.float64]:
+        """The recorded disturbance estimates, shape (n, nd) ((0, 0) before any step)."""
+        if not self.disturbances:
+            return np.zeros((0, 0))
+        return np.vstack([d.reshape(1, -1) for d in self.disturbances])
+
+    @property
+    def slack(self) -> NDArray[np.float64]:
+        """The recorded output-limit slacks, shape (n,)."""
+        return np.asarray(self.slacks, dtype=float)
+
+
+class Recorder:
+    """Wrap a controller and record, at each step, what :func:`simulate` does not keep.
+
+    After each :meth:`step` it keeps (in a :class:`StepLog`) the controller's
+    ``disturbance_estimate``, the slack of its ``last_solution`` and the step's
+    wall-clock time. It forwards the optional attributes of the :class:`Controller`
+    protocol (``dt``, ``horizon``, ``nu``, ``ny`` and the limits).
+
+    Parameters
+    ----------
+    controller : Controller
+        The controller to wrap.
+
+    Attributes
+    ----------
+    controller : object
+        The wrapped controller.
+    log : StepLog
+        The records.
+
+    Raises
+    ------
+    TypeError
+        If ``controller`` has no ``step(y, r)`` method.
+    """
+
+    _FORWARDED = ("dt", "horizon", "nu", "ny", "u_min", "u_max", "du_max")
+
+    def __init__(self, controller: Any):
+        if not callable(getattr(controller, "step", None)):
+            raise TypeError(
+                f"Recorder: controller needs a step(y, r) method, got "
+                f"{type(controller).__name__}; pass e.g. a LinearMPC"
+            )
+        self.controller = controller
+        self.log = StepLog()
+
+    def __getattr__(self, name: str) -> Any:
+        if name in Recorder._FORWARDED:
+            return getattr(self.controller, name)
+        raise AttributeError(name)
+
+    def reset(self) -> None:
+        """Reset the controller and forget the records."""
+        if callable(getattr(self.controller, "reset", None)):
+            self.controller.reset()
+        self.log.clear()
+
+    def step(self, y: ArrayLike, r: ArrayLike) -> NDArray[np.float64]:
+        """Call the controller's ``step`` and record what it estimated and planned.
+
+        Parameters
+        ----------
+        y, r : array_like
+            As for the controller.
+
+        Returns
+        -------
+        ndarray
+            The controller's input.
+        """
+        start = time.perf_counter()
+        u = self.controller.step(y, r)
+        self.log.record(self.controller, time.perf_counter() - start)
+        return u
+
+    @property
+    def disturbance(self) -> NDArray[np.float64]:
+        """The recorded disturbance estimates, shape (n, nd)."""
+        return self.log.disturbance
+
+    @property
+    def slack(self) -> NDArray[np.float64]:
+        """The recorded output-limit slacks, shape (n,)."""
+        return self.log.slack
+
+    @property
+    def step_times(self) -> list[float]:
+        """The wall-clock time of each step in s."""
+        return self.log.step_times
+
+
+# ------------------------------------------------------------------ signals
 def _signal(value: Any, n: int, name: str) -> Callable[[float], NDArray] | NDArray:
     """A constant (n,) array, or a function of time checked to return (n,)."""
     if callable(value):
@@ -169,7 +363,10 @@ def _signal(value: Any, n: int, name: str) -> Callable[[float], NDArray] | NDArr
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError) as exc:
-        raise ValueError(f"simulate: {name} must be {n} numbers or a function of time") from exc
+        raise TypeError(
+            f"simulate: {name} must be {n} numbers or a function of time, got "
+            f"{type(value).__name__} {value!r:.60}"
+        ) from exc
     if arr.ndim == 0:
         arr = np.full(n, float(arr))
     if arr.shape != (n,):
@@ -195,6 +392,29 @@ def _at(sig: Callable[[float], NDArray] | NDArray, t: float, n: int, name: str) 
     return v
 
 
+def _reference_for_step(ref: Callable[[float], NDArray] | NDArray, rk: NDArray, tk: float,
+                        dt: float, ny: int, horizon: int, preview: bool) -> NDArray:
+    """What ``controller.step`` gets as ``r`` at ``t[k]``: ``r(t[k])`` or the preview."""
+    if not (callable(ref) and preview):
+        return rk
+    if horizon <= 1:
+        return _at(ref, tk + dt, ny, "reference")
+    # one conversion and one check for the whole preview (cheap at 1 kHz); the
+    # per-sample checks only when something is off, for their message
+    rows = [ref(tk + i * dt) for i in range(1, horizon + 1)]
+    try:
+        rstep = np.array(rows, dtype=float)
+    except (TypeError, ValueError):
+        rstep = np.zeros(0)
+    if ny == 1 and rstep.shape == (horizon,):
+        rstep = rstep.reshape(horizon, 1)
+    if rstep.shape != (horizon, ny) or not np.isfinite(rstep).all():
+        rstep = np.vstack([_at(lambda _s, v=v: v, tk + i * dt, ny, "reference")
+                           for i, v in enumerate(rows, start=1)])
+    return rstep
+
+
+# ------------------------------------------------------------------ the plant
 def _fixed_step(plant: ct.NonlinearIOSystem, method: str, t0: float, x: NDArray,
                 v: NDArray, h: float, n: int) -> NDArray:
     """``n`` explicit Runge-Kutta steps of length ``h`` with the input ``v`` held:
@@ -213,6 +433,172 @@ def _fixed_step(plant: ct.NonlinearIOSystem, method: str, t0: float, x: NDArray,
             x = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
         t += h
     return x
+
+
+class _SampledPlant:
+    """The plant between two samples: its output at ``t[k]`` and its state at ``t[k+1]``.
+
+    A linear plant is advanced exactly with its zero-order-hold discretisation, a
+    discrete nonlinear one by its update function, a continuous nonlinear one by
+    :func:`scipy.integrate.solve_ivp` or fixed Runge-Kutta steps.
+    """
+
+    def __init__(self, plant: ct.StateSpace | ct.NonlinearIOSystem, dt: float, *,
+                 integrator: str, substeps: int, method: str, rtol: float, atol: float):
+        self.plant, self.dt = plant, dt
+        self.nx, self.ny = plant.nstates, plant.noutputs
+        self.discrete = plant.isdtime(strict=True)
+        self.linear = isinstance(plant, ct.StateSpace)
+        self.integrator, self.substeps = integrator, substeps
+        self.method, self.rtol, self.atol = method, rtol, atol
+        if self.linear:
+            sysd = plant if self.discrete else ct.sample_system(plant, dt, method="zoh")
+            self.A, self.B, self.C, self.D = (np.asarray(M, dtype=float)
+                                              for M in (sysd.A, sysd.B, sysd.C, sysd.D))
+
+    def output(self, tk: float, xk: NDArray, uk: NDArray) -> NDArray:
+        """The output at ``tk`` for the state ``xk`` and the input ``uk``."""
+        if self.linear:
+            return self.C @ xk + self.D @ uk
+        return np.asarray(self.plant.output(tk, xk, uk), dtype=float).reshape(self.ny)
+
+    def advance(self, tk: float, x: NDArray, v: NDArray) -> NDArray:
+        """The state at ``tk + dt`` from ``x`` at ``tk`` with the input ``v`` held."""
+        plant, t_next = self.plant, tk + self.dt
+        if self.linear:
+            x = self.A @ x + self.B @ v
+        elif self.discrete:
+            x = np.asarray(plant.dynamics(tk, x, v), dtype=float).reshape(self.nx)
+        elif self.integrator != "solve_ivp":
+            x = _fixed_step(plant, self.integrator, tk, x, v, self.dt / self.substeps,
+                            self.substeps)
+        else:
+            def rhs(s: float, z: NDArray) -> NDArray:
+                return np.asarray(plant.dynamics(s, z, v), dtype=float).ravel()
+
+            sol = solve_ivp(rhs, (tk, t_next), x, method=self.method, rtol=self.rtol,
+                            atol=self.atol)
+            if not sol.success:
+                raise RuntimeError(
+                    f"simulate: the plant integration failed on [{tk:g}, {t_next:g}] s:"
+                    f" {sol.message}"
+                )
+            x = sol.y[:, -1]
+        if not np.all(np.isfinite(x)):
+            raise RuntimeError(f"simulate: the plant state became non-finite at t={t_next:g} s")
+        return x
+
+
+# ------------------------------------------------------------------ checks
+def _check_plant(plant: Any) -> None:
+    if isinstance(plant, (ct.StateSpace, ct.NonlinearIOSystem)):
+        return
+    hint = " (e.g. control.nlsys(...))"
+    if isinstance(plant, str) or type(plant).__name__ == "DeltaRobot":
+        hint = (" : for the robot pass deltalib.dynamics.nonlinear_plant(robot), e.g. "
+                "nonlinear_plant(DeltaRobot.preset('book_default')), or a linear model"
+                " such as deltalib.linearize(robot, theta0)")
+    raise TypeError(
+        "simulate: plant must be a control.StateSpace or a control.NonlinearIOSystem,"
+        f" got {type(plant).__name__} {plant!r:.60}{hint}"
+    )
+
+
+def _check_controller(controller: Any, nu: int, ny: int) -> float:
+    """The controller's sample time, after checking it against the protocol and plant."""
+    name = type(controller).__name__
+    if isinstance(controller, str):
+        raise TypeError(
+            f"simulate: controller must be a controller object, got the string "
+            f"{controller!r}; build one first, e.g. deltalib.robot_mpc.robot_controller("
+            "robot) or deltalib.paper.controller()"
+        )
+    if getattr(controller, "dt", None) is None or not callable(getattr(controller, "step", None)):
+        raise TypeError(
+            f"simulate: controller needs a dt attribute and a step(y, r) method (see "
+            f"deltalib.simulation.Controller), got {name}"
+        )
+    dt = positive_float(controller.dt, "controller.dt", "simulate", unit="s")
+    for attr, size in (("nu", nu), ("ny", ny)):
+        have = getattr(controller, attr, None)
+        if have is not None and have != size:
+            raise ValueError(
+                f"simulate: the controller has {attr}={have} but the plant has {size}"
+            )
+    return dt
+
+
+def _sample_count(duration: Any, dt: float) -> int:
+    """The number of samples ``round(duration / dt) + 1``, at most ``MAX_SAMPLES``."""
+    if isinstance(duration, bool) or not isinstance(
+            duration, (int, float, np.integer, np.floating)):
+        raise TypeError(
+            f"simulate: duration must be a number of seconds, got "
+            f"{type(duration).__name__} {duration!r:.60}"
+        )
+    duration = float(duration)
+    if not (math.isfinite(duration) and duration >= 0):
+        raise ValueError(f"simulate: duration must be >= 0 seconds, got {duration!r}")
+    steps = duration / dt
+    if steps + 1 > MAX_SAMPLES:
+        raise ValueError(
+            f"simulate: duration={duration:g} s at dt={dt:g} s means {steps + 1:.4g} samples,"
+            f" more than the {MAX_SAMPLES:,} this function allocates; shorten the run or"
+            " raise the controller's dt"
+        )
+    return int(round(steps)) + 1
+
+
+def _check_plant_timing(plant: ct.StateSpace | ct.NonlinearIOSystem, dt: float,
+                        integrator: str, substeps: Any) -> int:
+    if plant.isdtime(strict=True) and plant.dt is not True and not math.isclose(
+            float(plant.dt), dt, rel_tol=1e-9):
+        raise ValueError(
+            f"simulate: the discrete plant has dt={plant.dt} s but the controller dt={dt} s"
+        )
+    if integrator not in ("solve_ivp", "rk4", "rk2"):
+        raise ValueError(
+            f'simulate: integrator must be "solve_ivp", "rk4" or "rk2", got {integrator!r}'
+        )
+    return positive_int(substeps, "substeps", "simulate")
+
+
+def _initial_state(x0: Any, nx: int) -> NDArray:
+    if x0 is None:
+        return np.zeros(nx)
+    try:
+        x = np.asarray(x0, dtype=float).reshape(-1)
+    except (TypeError, ValueError) as exc:
+        raise TypeError(f"simulate: x0 must be {nx} finite numbers, got {x0!r:.60}") from exc
+    if x.shape != (nx,) or not np.all(np.isfinite(x)):
+        raise ValueError(f"simulate: x0 must be {nx} finite numbers, got {x0!r}")
+    return x
+
+
+def _controller_input(controller: Any, yk: NDArray, rstep: NDArray, nu: int,
+                      tk: float) -> NDArray:
+    """``controller.step(y, r)`` as ``nu`` numbers, or an error naming the controller."""
+    out = controller.step(yk, rstep)
+    name = type(controller).__name__
+    try:
+        uk = np.asarray(out, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise TypeError(
+            f"simulate: {name}.step(y, r) at t={tk:g} s returned {type(out).__name__} "
+            f"{out!r:.60}, expected {nu} numbers (one per plant input)"
+        ) from exc
+    if uk.size != nu:
+        raise ValueError(
+            f"simulate: {name}.step(y, r) at t={tk:g} s returned {uk.size} value(s) "
+            f"{np.array2string(uk.ravel(), precision=4)} (shape {uk.shape}), but the plant"
+            f" has {nu} input(s); return one input per plant input"
+        )
+    return uk.reshape(nu)
+
+
+def _limit(controller: Any, name: str) -> NDArray | None:
+    v = getattr(controller, name, None)
+    return None if v is None else np.asarray(v, dtype=float)
 
 
 def simulate(
@@ -240,8 +626,9 @@ def simulate(
     plant : control.StateSpace or control.NonlinearIOSystem
         The plant, continuous-time (integrated between samples with the input held) or
         discrete-time with the controller's sample time.
-    controller : object
-        Anything with ``dt`` (s), ``step(y, r) -> u`` and ``reset()``, e.g.
+    controller : Controller
+        Anything with ``dt`` (s) and ``step(y, r) -> u`` (see :class:`Controller` for
+        the optional ``reset``, ``horizon``, ``nu``, ``ny`` and limits), e.g.
         :class:`deltalib.mpc.LinearMPC`.
     reference : array_like (ny,) or callable
         A constant reference, or a function ``r(t) -> (ny,)``. For a function and a
@@ -250,7 +637,8 @@ def simulate(
         else ``r(t[k])`` only.
     duration : float
         Length of the run in s; the samples are ``t[k] = k dt`` for
-        ``k = 0 .. round(duration / dt)``.
+        ``k = 0 .. round(duration / dt)``, at most
+        :data:`deltalib.validation.MAX_SAMPLES` of them.
     input_disturbance : array_like (nu,) or callable, optional
         Added to the plant input. A function of time is sampled at ``t[k]`` and held over
         the interval like the input, for both kinds of plant.
@@ -285,130 +673,51 @@ def simulate(
 
     Raises
     ------
+    TypeError
+        For a plant of another kind (e.g. a preset name or a DeltaRobot), a controller
+        without ``dt`` and ``step``, or a duration, ``substeps``, reference or
+        disturbance that is not numbers.
     ValueError
-        For a plant of another kind, mismatched sizes or sample times, a bad
-        ``duration``, or a reference/disturbance of the wrong shape.
+        For mismatched sizes or sample times, a negative duration or one that means
+        more than :data:`~deltalib.validation.MAX_SAMPLES` samples, a
+        reference/disturbance of the wrong shape, or a controller whose ``step``
+        returns the wrong number of inputs (the message names the controller).
     """
-    if not isinstance(plant, (ct.StateSpace, ct.NonlinearIOSystem)):
-        raise ValueError(
-            "simulate: plant must be a control.StateSpace or a control.NonlinearIOSystem"
-            f" (e.g. control.nlsys(...)), got {type(plant).__name__}"
-        )
-    dt = getattr(controller, "dt", None)
-    if dt is None or not callable(getattr(controller, "step", None)):
-        raise ValueError("simulate: controller needs a dt attribute and a step(y, r) method")
-    dt = float(dt)
-    if not (math.isfinite(dt) and dt > 0):
-        raise ValueError(f"simulate: controller.dt must be a positive number, got {dt!r}")
-    try:
-        duration = float(duration)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(
-            f"simulate: duration must be a number of seconds, got {duration!r}"
-        ) from exc
-    if not (math.isfinite(duration) and duration >= 0):
-        raise ValueError(f"simulate: duration must be >= 0 seconds, got {duration!r}")
+    _check_plant(plant)
     nx, nu, ny = plant.nstates, plant.ninputs, plant.noutputs
-    for attr, size in (("nu", nu), ("ny", ny)):
-        have = getattr(controller, attr, None)
-        if have is not None and have != size:
-            raise ValueError(
-                f"simulate: the controller has {attr}={have} but the plant has {size}"
-            )
-    discrete = plant.isdtime(strict=True)
-    if discrete and plant.dt is not True and not math.isclose(float(plant.dt), dt, rel_tol=1e-9):
-        raise ValueError(
-            f"simulate: the discrete plant has dt={plant.dt} s but the controller dt={dt} s"
-        )
-    if integrator not in ("solve_ivp", "rk4", "rk2"):
-        raise ValueError(
-            f'simulate: integrator must be "solve_ivp", "rk4" or "rk2", got {integrator!r}'
-        )
-    if isinstance(substeps, bool) or not isinstance(substeps, (int, np.integer)) or substeps < 1:
-        raise ValueError(f"simulate: substeps must be a positive integer, got {substeps!r}")
+    dt = _check_controller(controller, nu, ny)
+    n = _sample_count(duration, dt)
+    substeps = _check_plant_timing(plant, dt, integrator, substeps)
     ref = _signal(reference, ny, "reference")
     dist = _signal(0.0 if input_disturbance is None else input_disturbance, nu,
                    "input_disturbance")
-    x = np.zeros(nx) if x0 is None else np.asarray(x0, dtype=float).reshape(-1)
-    if x.shape != (nx,) or not np.all(np.isfinite(x)):
-        raise ValueError(f"simulate: x0 must be {nx} finite numbers, got {x0!r}")
+    x = _initial_state(x0, nx)
     horizon = int(getattr(controller, "horizon", 1) or 1)
+    sampled = _SampledPlant(plant, dt, integrator=integrator, substeps=substeps,
+                            method=method, rtol=rtol, atol=atol)
 
-    n = int(round(duration / dt)) + 1
     t = np.arange(n) * dt
     Y, U, R, X, D = (np.zeros((n, k)) for k in (ny, nu, ny, nx, nu))
-
-    linear = isinstance(plant, ct.StateSpace)
-    if linear:
-        sysd = plant if discrete else ct.sample_system(plant, dt, method="zoh")
-        Ad, Bd, Cd, Dd = (np.asarray(M, dtype=float) for M in (sysd.A, sysd.B, sysd.C, sysd.D))
-
-    def output(tk: float, xk: NDArray, uk: NDArray) -> NDArray:
-        if linear:
-            return Cd @ xk + Dd @ uk
-        return np.asarray(plant.output(tk, xk, uk), dtype=float).reshape(ny)
-
     if reset and callable(getattr(controller, "reset", None)):
         controller.reset()
     u_held = np.zeros(nu)  # for an output with feedthrough before the first move
     for k in range(n):
         tk = t[k]
         dk = _at(dist, tk, nu, "input_disturbance")
-        yk = output(tk, x, u_held + dk)
+        yk = sampled.output(tk, x, u_held + dk)
         rk = _at(ref, tk, ny, "reference")
-        if callable(ref) and preview and horizon > 1:
-            # one conversion and one check for the whole preview (cheap at 1 kHz); the
-            # per-sample checks only when something is off, for their message
-            rows = [ref(tk + i * dt) for i in range(1, horizon + 1)]
-            try:
-                rstep = np.array(rows, dtype=float)
-            except (TypeError, ValueError):
-                rstep = np.zeros(0)
-            if ny == 1 and rstep.shape == (horizon,):
-                rstep = rstep.reshape(horizon, 1)
-            if rstep.shape != (horizon, ny) or not np.isfinite(rstep).all():
-                rstep = np.vstack([_at(lambda _s, v=v: v, tk + i * dt, ny, "reference")
-                                   for i, v in enumerate(rows, start=1)])
-        elif callable(ref) and preview:
-            rstep = _at(ref, tk + dt, ny, "reference")
-        else:
-            rstep = rk
-        uk = np.asarray(controller.step(yk, rstep), dtype=float).reshape(nu)
+        rstep = _reference_for_step(ref, rk, tk, dt, ny, horizon, preview)
+        uk = _controller_input(controller, yk, rstep, nu, tk)
         X[k], Y[k], U[k], R[k], D[k] = x, yk, uk, rk, dk
         u_held = uk
-        if k == n - 1:
-            break
-        v = uk + dk
-        if linear:
-            x = Ad @ x + Bd @ v
-        elif discrete:
-            x = np.asarray(plant.dynamics(tk, x, v), dtype=float).reshape(nx)
-        elif integrator != "solve_ivp":
-            x = _fixed_step(plant, integrator, tk, x, v, dt / int(substeps), int(substeps))
-        else:
-            def rhs(s: float, z: NDArray, v: NDArray = v) -> NDArray:
-                return np.asarray(plant.dynamics(s, z, v), dtype=float).ravel()
-
-            sol = solve_ivp(rhs, (tk, t[k + 1]), x, method=method, rtol=rtol, atol=atol)
-            if not sol.success:
-                raise RuntimeError(
-                    f"simulate: the plant integration failed on [{tk:g}, {t[k + 1]:g}] s:"
-                    f" {sol.message}"
-                )
-            x = sol.y[:, -1]
-        if not np.all(np.isfinite(x)):
-            raise RuntimeError(f"simulate: the plant state became non-finite at t={t[k + 1]:g} s")
+        if k < n - 1:
+            x = sampled.advance(tk, x, uk + dk)
 
     onames, inames = list(plant.output_labels), list(plant.input_labels)
-    ou = output_unit or (unit_from_name(onames[0]) if onames else None)
-    iu = input_unit or (unit_from_name(inames[0]) if inames else None)
-
-    def limit(name: str) -> NDArray | None:
-        v = getattr(controller, name, None)
-        return None if v is None else np.asarray(v, dtype=float)
-
     return SimulationResult(
         t=t, y=Y, u=U, r=R, x=X, d=D, dt=dt, output_names=onames, input_names=inames,
-        output_unit=ou, input_unit=iu, u_min=limit("u_min"), u_max=limit("u_max"),
-        du_max=limit("du_max"),
+        output_unit=output_unit or (unit_from_name(onames[0]) if onames else None),
+        input_unit=input_unit or (unit_from_name(inames[0]) if inames else None),
+        u_min=_limit(controller, "u_min"), u_max=_limit(controller, "u_max"),
+        du_max=_limit(controller, "du_max"),
     )

@@ -3,9 +3,11 @@
 * :class:`ClippedLQR`: the unconstrained optimum of the MPC's cost over an infinite
   horizon (a discrete LQR on the input moves) whose torques are simply clipped at the
   limits: the naive alternative to planning with the limits;
-* :class:`Recorder`: wraps a :class:`~deltalib.mpc.LinearMPC` and records, at every
-  step, what :func:`~deltalib.simulation.simulate` does not keep (the disturbance
-  estimate and the output-limit slack);
+* :class:`~deltalib.simulation.Recorder` (it lives in :mod:`deltalib.simulation`; importable
+  from here too): wraps a
+  :class:`~deltalib.mpc.LinearMPC` and records, at every step, what
+  :func:`~deltalib.simulation.simulate` does not keep (the disturbance estimate and
+  the output-limit slack);
 * :func:`summarize_run`: settling time, overshoot, peak torque and steady-state error
   of a step response;
 * :func:`run_step` and :func:`tuning_grid`: the paper's model under
@@ -24,36 +26,20 @@ import control as ct
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .mpc import KalmanFilter, augmented_model
+from .mpc.formulation import QPWeights, lqr_move_gain
 from .paper import controller, paper_model
-from .simulation import SimulationResult, simulate
+from .simulation import Recorder, SimulationResult, simulate
+from .validation import per_channel, positive_float, weights
 
 __all__ = [
     "ClippedLQR",
     "GridRun",
-    "Recorder",
     "RunSummary",
     "run_step",
     "summarize_run",
     "tuning_grid",
 ]
-
-
-def _per_channel(value: Any, n: int, name: str, default: float) -> NDArray[np.float64]:
-    """A scalar or (n,) sequence as an (n,) float array (None -> default)."""
-    if value is None:
-        return np.full(n, float(default))
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"ClippedLQR: {name} must be a number or {n} numbers, got {value!r}"
-                         ) from exc
-    if arr.ndim == 0:
-        arr = np.full(n, float(arr))
-    if arr.shape != (n,) or np.any(np.isnan(arr)):
-        raise ValueError(
-            f"ClippedLQR: {name} must be a number or {n} numbers (no NaN), got {value!r}"
-        )
-    return arr.copy()
 
 
 class ClippedLQR:
@@ -85,52 +71,56 @@ class ClippedLQR:
     dt : float
     gain : ndarray, shape (nu, nx + nu)
         The LQR gain ``K`` of ``du = -K (xi - xi_s)``.
+    estimator : KalmanFilter
+        The steady-state Kalman filter of the discretised model.
     u_min, u_max, du_max : ndarray
         The limits per input (``-inf``/``inf`` where there is none).
 
     Notes
     -----
-    Written by hand (python-control has no reference-tracking LQR with a state
-    estimator and saturation); the gain comes from :func:`control.dlqr` and the
-    estimator from :func:`control.dlqe`. The steady state ``xi_s`` for a reference
-    ``r`` solves ``(A - I) x_s + B u_s = 0``, ``C x_s = r``.
+    Composed from the MPC's parts (python-control has no reference-tracking LQR with a
+    state estimator and saturation): the plant from
+    :func:`~deltalib.mpc.augmented_model` (no disturbance states), the gain from the
+    MPC's own stage-cost LQR (``deltalib.mpc.formulation.lqr_move_gain``, solved by
+    :func:`control.dare`) and the estimator :class:`~deltalib.mpc.KalmanFilter`. The steady
+    state ``xi_s`` for a reference ``r`` solves ``(A - I) x_s + B u_s = 0``, ``C x_s = r``.
     """
 
     def __init__(self, model: ct.StateSpace, dt: float, *, output_weight: ArrayLike = 1.0,
                  rate_weight: ArrayLike = 0.1, u_min: ArrayLike | None = None,
                  u_max: ArrayLike | None = None, du_max: ArrayLike | None = None):
-        if not isinstance(model, ct.StateSpace) or not model.isctime(strict=True):
-            raise ValueError("ClippedLQR: model must be a continuous-time control.StateSpace")
-        if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
-            raise ValueError(f"ClippedLQR: dt must be a positive number of seconds, got {dt!r}")
-        sysd = ct.c2d(model, dt, method="zoh")
-        A, B, C = (np.asarray(M, dtype=float) for M in (sysd.A, sysd.B, sysd.C))
+        where = "ClippedLQR"
+        if not isinstance(model, ct.StateSpace):
+            raise TypeError(f"{where}: model must be a continuous-time control.StateSpace, got "
+                            f"{type(model).__name__}; e.g. deltalib.paper.paper_model()")
+        if not model.isctime(strict=True):
+            raise ValueError(f"{where}: model must be a continuous-time control.StateSpace "
+                             f"(it is discretised here), got one with dt={model.dt}")
+        self.dt = positive_float(dt, "dt", where, unit="s")
+        sysd = ct.c2d(model, self.dt, method="zoh")
+        plant = augmented_model(sysd.A, sysd.B, sysd.C, disturbance_model=None)
+        A, B, C = plant.A, plant.B, plant.C
         nx, nu = B.shape
         ny = C.shape[0]
-        self.dt = float(dt)
         self.nu, self.ny, self.nx = nu, ny, nx
-        wy = _per_channel(output_weight, ny, "output_weight", 1.0)
-        wdu = _per_channel(rate_weight, nu, "rate_weight", 0.1)
-        if np.any(wdu <= 0) or np.any(wy < 0):
-            raise ValueError("ClippedLQR: rate_weight must be > 0 and output_weight >= 0")
-        self.u_min = _per_channel(u_min, nu, "u_min", -np.inf)
-        self.u_max = _per_channel(u_max, nu, "u_max", np.inf)
-        self.du_max = _per_channel(du_max, nu, "du_max", np.inf)
+        wy = weights(output_weight, ny, "output_weight", where)
+        wdu = weights(rate_weight, nu, "rate_weight", where)
+        if np.any(wdu <= 0):
+            raise ValueError(f"{where}: rate_weight must be > 0 on every input (the LQR "
+                             f"needs a cost on every move), got {wdu}")
+        self.u_min = per_channel(u_min, nu, "u_min", where, default=-np.inf, allow_inf=True)
+        self.u_max = per_channel(u_max, nu, "u_max", where, default=np.inf, allow_inf=True)
+        self.du_max = per_channel(du_max, nu, "du_max", where, default=np.inf, allow_inf=True)
         if np.any(self.u_min > self.u_max) or np.any(self.du_max <= 0):
-            raise ValueError("ClippedLQR: need u_min <= u_max and du_max > 0")
-        # LQR on xi = [x; u(k-1)] with input du
-        Axi = np.block([[A, B], [np.zeros((nu, nx)), np.eye(nu)]])
-        Bxi = np.vstack([B, np.eye(nu)])
-        Q = np.zeros((nx + nu, nx + nu))
-        Q[:nx, :nx] = C.T @ np.diag(wy**2) @ C
-        self.gain, _, _ = ct.dlqr(Axi, Bxi, Q, np.diag(wdu**2))
-        # steady-state Kalman filter (measurement update gain M)
-        _, P, _ = ct.dlqe(A, np.eye(nx), C, B @ B.T, np.eye(ny))
-        P = np.asarray(P)
-        self._M = P @ C.T @ np.linalg.inv(C @ P @ C.T + np.eye(ny))
+            raise ValueError(f"{where}: need u_min <= u_max and du_max > 0, got u_min="
+                             f"{self.u_min}, u_max={self.u_max}, du_max={self.du_max}")
+        # the LQR of the MPC's stage cost on xi = [x; u(k-1)] with input du
+        self.gain, _ = lqr_move_gain(plant, QPWeights(output=wy, rate=wdu, input=np.zeros(nu),
+                                                      u_target=np.zeros(nu)))
+        # the steady-state Kalman filter with unit noise on each input and each output
+        self.estimator = KalmanFilter(A, C, np.eye(nu), np.eye(ny), B=B, noise_input=B)
         kss = np.block([[A - np.eye(nx), B], [C, np.zeros((ny, nu))]])
         self._N = np.linalg.solve(kss, np.vstack([np.zeros((nx, ny)), np.eye(ny)]))
-        self._A, self._B, self._C = A, B, C
         self.reset()
 
     def reset(self) -> None:
@@ -155,77 +145,14 @@ class ClippedLQR:
         yv = np.asarray(y, dtype=float).reshape(self.ny)
         rv = np.asarray(r, dtype=float)
         rv = rv[0] if rv.ndim == 2 else rv.reshape(self.ny)
-        x_hat = self._x + self._M @ (yv - self._C @ self._x)
+        x_hat = self.estimator.update(self._x, yv)
         target = self._N @ rv
         xi = np.concatenate([x_hat - target[:self.nx], self._u_prev - target[self.nx:]])
         du = np.clip(-self.gain @ xi, -self.du_max, self.du_max)
         u = np.clip(self._u_prev + du, self.u_min, self.u_max)
-        self._x = self._A @ x_hat + self._B @ u
+        self._x = self.estimator.predict(x_hat, u)
         self._u_prev = u
         return u
-
-
-class Recorder:
-    """Wrap a controller and record its disturbance estimate and slack at each step.
-
-    :func:`~deltalib.simulation.simulate` keeps the signals ``t, y, u, r``; this
-    wrapper also keeps, after each :meth:`step`, the controller's
-    ``disturbance_estimate`` and the slack of its ``last_solution`` (when it has
-    them). It forwards ``dt``, ``horizon``, ``nu``, ``ny`` and the limits.
-
-    Parameters
-    ----------
-    controller : LinearMPC or any controller
-        The controller to wrap.
-
-    Attributes
-    ----------
-    controller : object
-        The wrapped controller.
-    disturbance : ndarray, shape (n, nd)
-        ``controller.disturbance_estimate`` after each step (``nd = 0`` if none).
-    slack : ndarray, shape (n,)
-        ``controller.last_solution.slack`` after each step (zeros if none).
-    """
-
-    def __init__(self, controller: Any):
-        if not callable(getattr(controller, "step", None)):
-            raise ValueError("Recorder: controller needs a step(y, r) method")
-        self.controller = controller
-        self._d: list[NDArray] = []
-        self._slack: list[float] = []
-
-    def __getattr__(self, name: str) -> Any:
-        if name in ("dt", "horizon", "nu", "ny", "u_min", "u_max", "du_max"):
-            return getattr(self.controller, name)
-        raise AttributeError(name)
-
-    def reset(self) -> None:
-        """Reset the controller and forget the records."""
-        if callable(getattr(self.controller, "reset", None)):
-            self.controller.reset()
-        self._d, self._slack = [], []
-
-    def step(self, y: ArrayLike, r: ArrayLike) -> NDArray[np.float64]:
-        """Call the controller's ``step`` and record what it estimated and planned."""
-        u = self.controller.step(y, r)
-        d = getattr(self.controller, "disturbance_estimate", None)
-        self._d.append(np.zeros(0) if d is None else np.asarray(d, dtype=float).copy())
-        sol = getattr(self.controller, "last_solution", None)
-        self._slack.append(0.0 if sol is None else float(sol.slack))
-        return u
-
-    @property
-    def disturbance(self) -> NDArray[np.float64]:
-        """The recorded disturbance estimates, shape (n, nd)."""
-        if not self._d:
-            return np.zeros((0, 0))
-        return np.vstack([d.reshape(1, -1) for d in self._d])
-
-    @property
-    def slack(self) -> NDArray[np.float64]:
-        """The recorded output-limit slacks, shape (n,)."""
-        return np.asarray(self._slack, dtype=float)
 
 
 @dataclass(frozen=True)
@@ -313,14 +240,10 @@ def summarize_run(result: SimulationResult, tol: float = 0.02,
 
 
 def _reference(step_deg: ArrayLike) -> NDArray[np.float64]:
-    arr = np.asarray(step_deg, dtype=float)
-    if arr.ndim == 0:
-        arr = np.full(3, float(arr))
-    if arr.shape != (3,) or not np.all(np.isfinite(arr)):
-        raise ValueError(
-            f"the step must be one angle or three angles in deg (finite), got {step_deg!r}"
-        )
-    return arr
+    if step_deg is None:
+        raise TypeError("run_step: step_deg must be one angle or three angles in deg, got None")
+    return per_channel(step_deg, 3, "step_deg (one angle or three angles in deg)",
+                       "run_step", default=0.0)
 
 
 def run_step(step_deg: ArrayLike, duration: float = 3.0, *,
@@ -341,7 +264,7 @@ def run_step(step_deg: ArrayLike, duration: float = 3.0, *,
     x0 : array_like (6,), optional
         Initial state of the plant (in the paper's coordinates).
     record : bool, default False
-        Also return the :class:`Recorder` around the controller.
+        Also return the :class:`~deltalib.simulation.Recorder` around the controller.
     **controller_kwargs
         Passed to :func:`deltalib.paper.controller` (``horizon``, ``rate_weight``,
         ``u_min``, ``y_max``, ``disturbance_model``, ``dt``, ...).

@@ -11,7 +11,15 @@ import numpy as np
 import pytest
 
 from deltalib.mpc import LinearMPC
-from deltalib.simulation import SimulationResult, simulate, unit_from_name
+from deltalib.simulation import (
+    OPTIONAL_CONTROLLER_ATTRIBUTES,
+    Controller,
+    SimulationResult,
+    simulate,
+    unit_from_name,
+)
+from deltalib.simulation import Recorder as SimRecorder
+from deltalib.validation import MAX_SAMPLES
 
 matplotlib.use("Agg")
 
@@ -216,7 +224,7 @@ def test_unit_from_name(name, unit):
 
 def test_simulate_rejects_bad_input():
     plant = first_order()
-    with pytest.raises(ValueError, match="StateSpace or a control.NonlinearIOSystem"):
+    with pytest.raises(TypeError, match="StateSpace or a control.NonlinearIOSystem"):
         simulate(ct.tf([1], [1, 1]), Recorder(0.1, 1, 1), [1.0], 1.0)
     with pytest.raises(ValueError, match=r"reference must have shape \(1,\)"):
         simulate(plant, Recorder(0.1, 1, 1), [1.0, 2.0], 1.0)
@@ -230,5 +238,98 @@ def test_simulate_rejects_bad_input():
         simulate(ct.sample_system(plant, 0.2), Recorder(0.1, 1, 1), [1.0], 1.0)
     with pytest.raises(ValueError, match=r"reference\(t=0\) must return 1 finite numbers"):
         simulate(plant, Recorder(0.1, 1, 1), lambda t: np.array([np.nan]), 1.0)
-    with pytest.raises(ValueError, match="needs a dt attribute"):
+    with pytest.raises(TypeError, match="needs a dt attribute"):
         simulate(plant, object(), [1.0], 1.0)
+
+
+def test_simulate_refuses_a_duration_with_too_many_samples():
+    with pytest.raises(ValueError, match=r"1e\+13 samples, more than the 10,000,000") as info:
+        simulate(first_order(), Recorder(0.1, 1, 1), [1.0], 1e12)
+    assert "shorten the run" in str(info.value)
+    # the limit itself is fine to reach but not to pass
+    n = int(MAX_SAMPLES) - 1
+    with pytest.raises(ValueError, match="more than"):
+        simulate(first_order(), Recorder(1.0, 1, 1), [1.0], float(n + 1))
+
+
+class TwoTorques:
+    """A custom controller that returns two inputs whatever the plant has."""
+
+    dt = 0.1
+
+    def step(self, y, r):
+        return np.array([1.0, 2.0])
+
+
+def test_a_controller_returning_the_wrong_number_of_inputs_is_named():
+    plant = ct.ss(-np.eye(3), np.eye(3), np.eye(3), np.zeros((3, 3)))
+    with pytest.raises(ValueError) as info:
+        simulate(plant, TwoTorques(), np.zeros(3), 1.0)
+    message = str(info.value)
+    assert "TwoTorques.step(y, r) at t=0 s returned 2 value(s)" in message
+    assert "the plant has 3 input(s)" in message
+
+
+def test_a_controller_returning_no_numbers_is_a_type_error():
+    class Words(TwoTorques):
+        def step(self, y, r):
+            return "up"
+
+    with pytest.raises(TypeError, match="Words.step.*returned str 'up', expected 1 numbers"):
+        simulate(first_order(), Words(), [1.0], 1.0)
+
+
+@pytest.mark.parametrize(
+    ("args", "kwargs", "error", "message"),
+    [
+        (("book_default", "CTRL", [1.0], 1.0), {}, TypeError, "nonlinear_plant"),
+        (("PLANT", "book_default", [1.0], 1.0), {}, TypeError,
+         "got the string 'book_default'"),
+        (("PLANT", "CTRL", [1.0], "2 s"), {}, TypeError, "duration must be a number"),
+        (("PLANT", "CTRL", [1.0], np.nan), {}, ValueError, "duration must be >= 0"),
+        (("PLANT", "CTRL", "one", 1.0), {}, TypeError, "reference must be 1 numbers"),
+        (("PLANT", "CTRL", [1.0], 1.0), {"x0": "zero"}, TypeError, "x0 must be 1"),
+        (("PLANT", "CTRL", [1.0], 1.0), {"substeps": 2.0}, TypeError,
+         "substeps must be a positive integer"),
+        (("PLANT", "CTRL", [1.0], 1.0), {"input_disturbance": [1.0, 2.0]}, ValueError,
+         r"input_disturbance must have shape \(1,\)"),
+    ],
+)
+def test_simulate_names_wrong_types_and_values(args, kwargs, error, message):
+    args = tuple(first_order() if a == "PLANT" else Recorder(0.1, 1, 1) if a == "CTRL" else a
+                 for a in args)
+    with pytest.raises(error, match=message):
+        simulate(*args, **kwargs)
+
+
+def test_a_controller_with_a_bad_dt_is_refused():
+    ctrl = Recorder(0.1, 1, 1)
+    ctrl.dt = -0.1
+    with pytest.raises(ValueError, match="controller.dt must be a positive number"):
+        simulate(first_order(), ctrl, [1.0], 1.0)
+    ctrl.dt = "0.1"
+    with pytest.raises(TypeError, match="controller.dt must be a positive number"):
+        simulate(first_order(), ctrl, [1.0], 1.0)
+
+
+def test_the_controller_protocol_documents_what_simulate_reads():
+    doc = Controller.__doc__
+    for name in ("dt", "step", *OPTIONAL_CONTROLLER_ATTRIBUTES):
+        assert f"``{name}" in doc, name
+    # a controller with only the required members runs
+    res = simulate(first_order(), TwoTorques.__new__(type("Bare", (), {
+        "dt": 0.1, "step": lambda self, y, r: np.zeros(1)})), [1.0], 0.3)
+    assert res.u.shape == (4, 1) and res.u_min is None
+
+
+def test_step_log_records_estimates_slack_and_time():
+    ctrl = LinearMPC(first_order(), 0.1, horizon=5, disturbance_model="input")
+    rec = SimRecorder(ctrl)
+    res = simulate(first_order(), rec, [1.0], 1.0, input_disturbance=[0.3])
+    assert len(rec.log) == res.t.size == len(rec.step_times)
+    assert rec.disturbance.shape == (res.t.size, 1) and rec.slack.shape == (res.t.size,)
+    assert rec.dt == ctrl.dt and rec.horizon == ctrl.horizon
+    rec.reset()
+    assert len(rec.log) == 0 and rec.disturbance.shape == (0, 0)
+    with pytest.raises(TypeError, match="step"):
+        SimRecorder(object())

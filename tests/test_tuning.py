@@ -10,8 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from deltalib.mpc import LinearMPC
-from deltalib.paper import paper_model
-from deltalib.paper import DISTURBANCE
+from deltalib.paper import DISTURBANCE, paper_model
 from deltalib.simulation import SimulationResult, simulate
 from deltalib.tuning import ClippedLQR, Recorder, run_step, summarize_run, tuning_grid
 
@@ -54,6 +53,42 @@ def test_clipped_lqr_rejects_bad_arguments():
         ClippedLQR(plant, DT, u_max=[1.0, 2.0])
     with pytest.raises(ValueError, match="u_min <= u_max"):
         ClippedLQR(plant, DT, u_min=1.0, u_max=0.0)
+    with pytest.raises(TypeError, match="ClippedLQR: model must be a continuous-time"):
+        ClippedLQR("book_default", DT)
+    with pytest.raises(TypeError, match="ClippedLQR: dt must be a positive number"):
+        ClippedLQR(plant, "0.05")
+    with pytest.raises(TypeError, match="ClippedLQR: u_max must be a number or 3 numbers"):
+        ClippedLQR(plant, DT, u_max="high")
+    with pytest.raises(ValueError, match="ClippedLQR: output_weight must be >= 0"):
+        ClippedLQR(plant, DT, output_weight=-1.0)
+
+
+def test_clipped_lqr_uses_the_mpc_estimator_and_lqr():
+    """The clipped LQR's parts are the MPC's: the Kalman filter and the stage-cost LQR."""
+    import control as ct
+
+    from deltalib.mpc import KalmanFilter, augmented_model
+    from deltalib.mpc.formulation import QPWeights, lqr_move_gain
+
+    plant = paper_model()
+    ctrl = ClippedLQR(plant, DT, rate_weight=3.0)
+    assert isinstance(ctrl.estimator, KalmanFilter)
+    sysd = ct.c2d(plant, DT, method="zoh")
+    A, B, C = (np.asarray(M) for M in (sysd.A, sysd.B, sysd.C))
+    # the filter of control.dlqe with unit noise on the inputs and the outputs
+    _, P, _ = ct.dlqe(A, np.eye(A.shape[0]), C, B @ B.T, np.eye(3))
+    np.testing.assert_allclose(ctrl.estimator.covariance, P, rtol=1e-8, atol=1e-10)
+    K, _ = lqr_move_gain(augmented_model(A, B, C, None),
+                         QPWeights(np.ones(3), np.full(3, 3.0), np.zeros(3), np.zeros(3)))
+    np.testing.assert_allclose(ctrl.gain, K)
+
+
+def test_recorder_is_the_simulation_recorder():
+    from deltalib import simulation
+
+    assert Recorder is simulation.Recorder
+    with pytest.raises(TypeError, match="step_deg must be one angle"):
+        run_step(None)
 
 
 def test_recorder_records_estimate_and_slack():
@@ -77,7 +112,7 @@ def test_recorder_records_estimate_and_slack():
 def test_recorder_without_disturbance_model_records_empty_estimates():
     _, rec = run_step(5.0, 0.5, record=True, disturbance_model=None)
     assert rec.disturbance.shape[1] == 0
-    with pytest.raises(ValueError, match="step"):
+    with pytest.raises(TypeError, match="step"):
         Recorder(object())
 
 
