@@ -49,11 +49,13 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .dynamics import gravity_torque, inverse_dynamics, jacobian_derivative
-from .kinematics import _as_point, ik, jacobian, sample_workspace
+from .kinematics import ik, jacobian, sample_workspace
 from .linear import linearize
-from .mpc import LinearMPC, MPCSolverError, prediction_matrices
+from .mpc import KalmanFilter, LinearMPC, MPCSolverError, augmented_model, prediction_matrices
 from .robot import DeltaRobot
-from .trajectory import CartesianPath
+from .simulation import StepLog
+from .trajectory import CartesianPath, joint_reference
+from .validation import as_finite_array, positive_float, positive_int
 
 __all__ = [
     "KINDS",
@@ -123,17 +125,26 @@ _LTV_OPTIONS = ("control_horizon", "output_weight", "rate_weight", "measurement_
 
 
 # ------------------------------------------------------------------ helpers
-def _check_robot(robot: Any) -> DeltaRobot:
-    if not isinstance(robot, DeltaRobot):
-        raise ValueError(
-            f"robot must be a DeltaRobot (e.g. DeltaRobot.preset('book_default')), got "
-            f"{type(robot).__name__}"
-        )
-    return robot
+def _check_robot(robot: Any, where: str = "RobotMPC") -> DeltaRobot:
+    """A DeltaRobot, or the preset a name stands for (e.g. ``"book_default"``)."""
+    if isinstance(robot, DeltaRobot):
+        return robot
+    if isinstance(robot, str):
+        try:
+            return DeltaRobot.preset(robot)
+        except ValueError as exc:
+            raise ValueError(
+                f"{where}: robot must be a DeltaRobot or a preset name "
+                f"({', '.join(DeltaRobot.PRESETS)}), got {robot!r}"
+            ) from exc
+    raise TypeError(
+        f"{where}: robot must be a DeltaRobot (e.g. DeltaRobot.preset('book_default')) or a"
+        f" preset name, got {type(robot).__name__}"
+    )
 
 
-def _joint_vector(value: Any, what: str) -> NDArray[np.float64]:
-    return _as_point(value, what, "3 joint angles in rad")
+def _joint_vector(value: Any, name: str, where: str) -> NDArray[np.float64]:
+    return as_finite_array(value, (3,), name, where, "3 joint angles in rad")
 
 
 def design_pose(robot: DeltaRobot) -> NDArray[np.float64]:
@@ -153,7 +164,8 @@ def design_pose(robot: DeltaRobot) -> NDArray[np.float64]:
     ndarray, shape (3,)
         Joint angles in rad (equal by symmetry).
     """
-    p, _ = sample_workspace(_check_robot(robot), 500, seed=0)
+    robot = _check_robot(robot, "design_pose")
+    p, _ = sample_workspace(robot, 500, seed=0)
     return np.asarray(ik(robot, np.array([0.0, 0.0, float(np.median(p[:, 2]))])), dtype=float)
 
 
@@ -176,7 +188,8 @@ def gravity_budget(robot: DeltaRobot, n: int = 500) -> float:
     float
         The budget in N m.
     """
-    _, th = sample_workspace(_check_robot(robot), n, seed=0)
+    robot = _check_robot(robot, "gravity_budget")
+    _, th = sample_workspace(robot, positive_int(n, "n", "gravity_budget"), seed=0)
     return 1.05 * float(np.abs(gravity_torque(robot, th)).max())
 
 
@@ -239,8 +252,8 @@ def joint_trajectory(robot: DeltaRobot, reference: Any, dt: float | None = None,
 
     Parameters
     ----------
-    robot : DeltaRobot
-        The robot (used for a Cartesian path).
+    robot : DeltaRobot or str
+        The robot (used for a Cartesian path), or a preset name.
     reference : CartesianPath, callable, JointTrajectory or array_like
         * a :class:`~deltalib.trajectory.CartesianPath`: ``theta = ik(p)``, exact
           rates ``J^-1 v`` and accelerations ``J^-1 (a - Jdot theta_dot)``
@@ -266,18 +279,17 @@ def joint_trajectory(robot: DeltaRobot, reference: Any, dt: float | None = None,
     ValueError
         For an unknown kind of reference, a wrong shape, NaN, or an array without ``dt``.
     """
-    robot = _check_robot(robot)
+    robot = _check_robot(robot, "joint_trajectory")
     if isinstance(reference, JointTrajectory):
         return reference
     if isinstance(reference, CartesianPath):
         path = reference
 
         def exact(t: float):
-            p, v, a = path.evaluate(t)
-            th = np.asarray(ik(robot, p), dtype=float)
-            jac = jacobian(robot, th)
-            thd = np.linalg.solve(jac, v)
-            thdd = np.linalg.solve(jac, a - jacobian_derivative(robot, th, thd) @ thd)
+            th, thd = (q[0] for q in joint_reference(robot, path, [t], derivatives=True))
+            _, _, a = path.evaluate(t)
+            thdd = np.linalg.solve(jacobian(robot, th),
+                                   a - jacobian_derivative(robot, th, thd) @ thd)
             return th, thd, thdd
 
         return JointTrajectory(exact, path.duration, "exact")
@@ -285,9 +297,9 @@ def joint_trajectory(robot: DeltaRobot, reference: Any, dt: float | None = None,
         out = reference(0.0)
         if isinstance(out, tuple) and len(out) == 3:
             for name, val in zip(("theta", "theta_dot", "theta_ddot"), out, strict=True):
-                _joint_vector(val, f"reference(0.0) {name}")
+                _joint_vector(val, f"reference(0.0) {name}", "joint_trajectory")
             return JointTrajectory(reference, None, "given")
-        _joint_vector(out, "reference(0.0)")
+        _joint_vector(out, "reference(0.0)", "joint_trajectory")
         h = 1e-3
 
         def differences(t: float):
@@ -307,9 +319,10 @@ def joint_trajectory(robot: DeltaRobot, reference: Any, dt: float | None = None,
                          f"in rad sampled every dt), got shape {arr.shape}")
     if not np.all(np.isfinite(arr)):
         raise ValueError("an array reference must be finite (no NaN or inf)")
-    if dt is None or not (np.isfinite(dt) and dt > 0):
-        raise ValueError(f"an array reference needs its sample time: dt=... (s), got {dt!r}")
-    ts = np.arange(arr.shape[0]) * float(dt)
+    if dt is None:
+        raise ValueError("joint_trajectory: an array reference needs its sample time: dt=... (s)")
+    dt = positive_float(dt, "dt", "joint_trajectory", unit="s")
+    ts = np.arange(arr.shape[0]) * dt
     vel = np.gradient(arr, float(dt), axis=0, edge_order=2)
     acc = np.gradient(vel, float(dt), axis=0, edge_order=2)
 
@@ -382,9 +395,11 @@ class _LTVCore:
     integrator per torque, and the condensed prediction
     (:func:`deltalib.mpc.prediction_matrices`), Hessian and constraint matrix are
     rebuilt; the QP is then solved by DAQP from scratch (a new Hessian cannot reuse the
-    old factorisation). The estimator is a time-varying Kalman filter on the same model
-    (the covariance is propagated every step), started from the steady-state covariance
-    of :func:`control.dlqe` at the design pose.
+    old factorisation). The augmented model is :func:`deltalib.mpc.augmented_model`'s.
+    The estimator is a time-varying Kalman filter on the same model (the covariance is
+    propagated every step, because the model changes), started from the covariance of
+    the steady-state :class:`deltalib.mpc.KalmanFilter` at the design pose (the same
+    filter, with the same noise model, that LinearMPC uses).
     """
 
     def __init__(self, robot: DeltaRobot, dt: float, horizon: int, theta0: NDArray,
@@ -404,33 +419,40 @@ class _LTVCore:
         self.theta0 = theta0
         self.Rn = float(options["measurement_variance"]) * np.eye(3)
         self.qn = (float(options["input_noise_variance"]), float(options["disturbance_variance"]))
-        self.C = np.hstack([np.eye(3), np.zeros((3, 6))])
         self._build(theta0)
-        Q = self._process_noise()
-        _, P, _ = ct.dlqe(self.A, np.eye(9), self.C, Q, self.Rn)
-        self.P0 = np.asarray(P)
+        # the steady-state filter at the design pose: its covariance starts the
+        # time-varying filter after every reset
+        self.design_filter = KalmanFilter(self.A, self.C, self._noise_covariance(), self.Rn,
+                                          B=self.B, noise_input=self._noise_input())
+        self.P0 = self.design_filter.covariance
         self.linearizations = 0
         self.reset()
 
-    def _process_noise(self) -> NDArray:
+    def _noise_input(self) -> NDArray:
+        """``G``: noise added to the torques enters like them, then the integrators'."""
         G = np.zeros((9, 6))
-        G[:6, :3] = self.A[:6, 6:]  # noise added to the torques enters like them
+        G[:6, :3] = self.A[:6, 6:]
         G[6:, 3:] = np.eye(3)
-        Q = G @ np.diag([self.qn[0]] * 3 + [self.qn[1]] * 3) @ G.T
+        return G
+
+    def _noise_covariance(self) -> NDArray:
+        return np.diag([self.qn[0]] * 3 + [self.qn[1]] * 3)
+
+    def _process_noise(self) -> NDArray:
+        """``G Q G^T`` of the current model (the filter's process noise in the state)."""
+        G = self._noise_input()
+        Q = G @ self._noise_covariance() @ G.T
         return 0.5 * (Q + Q.T)
 
     def _build(self, theta_l: NDArray) -> None:
         lin = linearize(self.robot, theta_l)
-        n = 6
         Ad, Bd = zoh(np.asarray(lin.A), np.asarray(lin.B), self.dt)
-        A = np.eye(9)
-        A[:n, :n], A[:n, n:] = Ad, Bd  # the disturbance enters like the torque
-        B = np.zeros((9, 3))
-        B[:n] = Bd
-        self.A, self.B = A, B
+        # one integrator per torque, entering like it (equation (17), input disturbance)
+        model = augmented_model(Ad, Bd, np.asarray(lin.C), disturbance_model="input")
+        self.A, self.B, self.C = model.A, model.B, model.C
         self.theta_l = np.array(theta_l, dtype=float)
         self.tau_l = gravity_torque(self.robot, theta_l)
-        pm = prediction_matrices(A, B, self.C, self.p, self.m)
+        pm = prediction_matrices(self.A, self.B, self.C, self.p, self.m)
         self.pm = pm
         Th = pm.Theta
         self.H = 2 * (self.wy**2 * Th.T @ Th + self.wdu**2 * np.eye(3 * self.m))
@@ -601,51 +623,54 @@ class RobotMPC:
             raise ValueError(f"kind must be one of {', '.join(repr(k) for k in KINDS)}, got "
                              f"{kind!r}")
         self.kind = kind
-        try:
-            dt = float(dt)
-        except (TypeError, ValueError) as exc:
-            raise ValueError(f"dt must be a positive number of seconds, got {dt!r}") from exc
-        if not (math.isfinite(dt) and dt > 0):
-            raise ValueError(f"dt must be a positive number of seconds, got {dt!r}")
-        if isinstance(horizon, bool) or not isinstance(horizon, (int, np.integer)) or horizon < 1:
-            raise ValueError(f"horizon must be a positive integer, got {horizon!r}")
-        self.dt, self.horizon = dt, int(horizon)
-        self.theta0 = design_pose(robot) if theta0 is None else _joint_vector(theta0, "theta0")
-        tl = robot.torque_limit if torque_limit is None else torque_limit
-        if isinstance(tl, bool) or not isinstance(tl, (int, float, np.number)) or not (
-                math.isfinite(tl) and tl > 0):
-            raise ValueError(f"torque_limit must be a positive number of N m, got {tl!r}")
-        self.torque_limit = float(tl)
-        self.u_min, self.u_max = np.full(3, -self.torque_limit), np.full(3, self.torque_limit)
-        if du_max is not None and not (np.isfinite(du_max) and du_max > 0):
-            raise ValueError(f"du_max must be a positive number of N m per sample, got {du_max!r}")
-        self.du_max = np.full(3, np.inf if du_max is None else float(du_max))
-        if isinstance(relinearize_every, bool) or not isinstance(
-                relinearize_every, (int, np.integer)) or relinearize_every < 1:
-            raise ValueError(f"relinearize_every must be a positive integer, got "
-                             f"{relinearize_every!r}")
+        self.dt = positive_float(dt, "dt", "RobotMPC", unit="s")
+        self.horizon = positive_int(horizon, "horizon", "RobotMPC")
+        self.theta0 = (design_pose(self.robot) if theta0 is None
+                       else _joint_vector(theta0, "theta0", "RobotMPC"))
+        self._set_limits(torque_limit, du_max)
+        self.relinearize_every = positive_int(relinearize_every, "relinearize_every", "RobotMPC")
         if linearize_at not in ("measurement", "reference"):
-            raise ValueError(f'linearize_at must be "measurement" or "reference", got '
+            raise ValueError(f'RobotMPC: linearize_at must be "measurement" or "reference", got '
                              f"{linearize_at!r}")
+        self.linearize_at = linearize_at
+        self.options = self._mpc_options(mpc_options)
+        self.control_horizon = int(self.options["control_horizon"])
+        self.trajectory: JointTrajectory | None = None
+        if trajectory is not None:
+            self.trajectory = joint_trajectory(self.robot, trajectory, dt=self.dt)
+        elif kind == "feedforward":
+            raise ValueError('kind="feedforward" needs the reference trajectory: '
+                             "trajectory=path (a CartesianPath), a function of time or an "
+                             "array (n, 3) of joint angles in rad sampled every dt")
+        self.mpc: LinearMPC | None = None
+        self._ltv: _LTVCore | None = None
+        self._build_inner(mpc_options)
+        self.nu = self.ny = 3
+        self._log = StepLog()
+        self.reset()
+
+    def _set_limits(self, torque_limit: Any, du_max: Any) -> None:
+        """``torque_limit``, ``u_min``, ``u_max`` and ``du_max`` from the arguments."""
+        tl = self.robot.torque_limit if torque_limit is None else torque_limit
+        self.torque_limit = positive_float(tl, "torque_limit", "RobotMPC", unit="N m")
+        self.u_min, self.u_max = np.full(3, -self.torque_limit), np.full(3, self.torque_limit)
+        rate = np.inf if du_max is None else positive_float(du_max, "du_max", "RobotMPC",
+                                                            unit="N m per sample")
+        self.du_max = np.full(3, rate)
+
+    def _mpc_options(self, mpc_options: dict[str, Any]) -> dict[str, Any]:
+        """:func:`mpc_defaults` updated with the user's LinearMPC options (checked)."""
         options = mpc_defaults(self.torque_limit)
         options.update(mpc_options)
         for bad in ("u_min", "u_max", "u_nominal", "y_nominal", "dt", "horizon", "model"):
             if bad in options:
                 raise ValueError(f"{bad} is set by RobotMPC; do not pass it (use torque_limit, "
                                  "theta0, dt and horizon)")
-        self.options = options
-        self.control_horizon = int(options["control_horizon"])
-        self.trajectory: JointTrajectory | None = None
-        if trajectory is not None:
-            self.trajectory = joint_trajectory(robot, trajectory, dt=dt)
-        elif kind == "feedforward":
-            raise ValueError('kind="feedforward" needs the reference trajectory: '
-                             "trajectory=path (a CartesianPath), a function of time or an "
-                             "array (n, 3) of joint angles in rad sampled every dt")
-        self.relinearize_every, self.linearize_at = int(relinearize_every), linearize_at
+        return options
 
-        self.mpc: LinearMPC | None = None
-        self._ltv: _LTVCore | None = None
+    def _build_inner(self, mpc_options: dict[str, Any]) -> None:
+        """The inner LinearMPC (or the LTV core) of the kind, and :attr:`mpc_limit`."""
+        robot, kind, dt, options = self.robot, self.kind, self.dt, self.options
         lin = linearize(robot, self.theta0)
         if kind == "linear":
             self.mpc_limit = self.torque_limit
@@ -680,9 +705,8 @@ class RobotMPC:
                 if np.ndim(options[name]) != 0:
                     raise ValueError(f'kind="ltv" needs a scalar {name}, got {options[name]!r}')
             self._ltv = _LTVCore(robot, dt, self.horizon, self.theta0, self.u_min, self.u_max,
-                                 self.du_max, self.relinearize_every, linearize_at, options)
-        self.nu = self.ny = 3
-        self.reset()
+                                 self.du_max, self.relinearize_every, self.linearize_at,
+                                 options)
 
     def _feedforward_budget(self, gravity: float) -> float:
         """Largest feedforward torque along the trajectory (sampled every dt), plus 5 %."""
@@ -703,9 +727,23 @@ class RobotMPC:
         self._k = 0
         self._started = False
         self.last_feedforward = np.zeros(3)
-        self.step_times: list[float] = []
-        self.disturbance_history: list[NDArray[np.float64]] = []
+        self._log.clear()
         self.saturated_steps = 0
+
+    @property
+    def log(self) -> StepLog:
+        """The per-step records since the last reset (:class:`~deltalib.simulation.StepLog`)."""
+        return self._log
+
+    @property
+    def step_times(self) -> list[float]:
+        """Wall-clock time of each :meth:`step` since the last reset, in s."""
+        return self._log.step_times
+
+    @property
+    def disturbance_history(self) -> list[NDArray[np.float64]]:
+        """:attr:`disturbance_estimate` after each :meth:`step` since the last reset (N m)."""
+        return self._log.disturbances
 
     @property
     def time(self) -> float:
@@ -773,7 +811,7 @@ class RobotMPC:
             If the QP solver fails.
         """
         start = time.perf_counter()
-        yv = _joint_vector(y, "RobotMPC.step: y")
+        yv = _joint_vector(y, "y", "RobotMPC.step")
         R = self._preview(r)
         if self.kind == "ltv":
             u = self._ltv.step(yv, R)
@@ -807,8 +845,7 @@ class RobotMPC:
             self.saturated_steps += 1
         self.last_feedforward = ff
         self._k += 1
-        self.step_times.append(time.perf_counter() - start)
-        self.disturbance_history.append(self.disturbance_estimate)
+        self._log.record(self, time.perf_counter() - start)
         return clipped
 
     def __repr__(self) -> str:

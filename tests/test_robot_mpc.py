@@ -21,7 +21,12 @@ from deltalib.robot_mpc import (
     robot_controller,
     zoh,
 )
-from deltalib.trajectory import joint_reference_function, pick_and_place, quintic
+from deltalib.trajectory import (
+    joint_reference,
+    joint_reference_function,
+    pick_and_place,
+    quintic,
+)
 
 DT = 0.01
 ROBOT = DeltaRobot()
@@ -190,6 +195,10 @@ def test_joint_trajectory_from_a_path_has_exact_derivatives():
     th_p, thd_p, _ = traj(t + h)
     np.testing.assert_allclose(thd, (th_p - th_m) / (2 * h), rtol=1e-5, atol=1e-8)
     np.testing.assert_allclose(thdd, (thd_p - thd_m) / (2 * h), rtol=1e-5, atol=1e-6)
+    # the angles and rates are those of the one joint-reference builder
+    th_j, thd_j = joint_reference(ROBOT, path, [t], derivatives=True)
+    np.testing.assert_array_equal(th, th_j[0])
+    np.testing.assert_array_equal(thd, thd_j[0])
     # a function of time: central differences agree with the exact derivatives
     fd = joint_trajectory(ROBOT, lambda s: traj(s)[0])
     assert fd.source == "central differences"
@@ -268,11 +277,68 @@ def test_abb_preset_works():
         ((ROBOT, "ltv"), {"terminal_cost": "dare"}, "does not take"),
         ((ROBOT, "feedforward"), {"trajectory": np.zeros((5, 2))}, r"shape \(n, 3\)"),
         ((ROBOT, "feedforward"), {"trajectory": "path"}, "must be a CartesianPath"),
+        ((ROBOT, "feedforward"), {"trajectory": np.zeros((5, 3)), "dt": 0.0},
+         "dt must be a positive number"),
     ],
 )
 def test_constructor_rejects_bad_input(args, kwargs, message):
     with pytest.raises(ValueError, match=message):
         RobotMPC(*args, **kwargs)
+
+
+@pytest.mark.parametrize(
+    ("args", "kwargs", "message"),
+    [
+        ((42, "gravity"), {}, "RobotMPC: robot must be a DeltaRobot"),
+        ((ROBOT, "gravity"), {"dt": "0.01"}, "RobotMPC: dt must be a positive number"),
+        ((ROBOT, "gravity"), {"horizon": 20.0}, "RobotMPC: horizon must be a positive integer"),
+        ((ROBOT, "gravity"), {"torque_limit": "10"}, "RobotMPC: torque_limit must be"),
+        ((ROBOT, "ltv"), {"relinearize_every": 1.5}, "relinearize_every must be a positive"),
+        ((ROBOT, "gravity"), {"theta0": "zero"}, "RobotMPC: theta0 must be numbers"),
+    ],
+)
+def test_constructor_rejects_wrong_types_with_type_error(args, kwargs, message):
+    with pytest.raises(TypeError, match=message):
+        RobotMPC(*args, **kwargs)
+
+
+def test_a_preset_name_stands_for_its_robot():
+    by_name = robot_controller("book_default", "gravity", dt=DT, horizon=5)
+    by_robot = robot_controller(DeltaRobot.preset("book_default"), "gravity", dt=DT, horizon=5)
+    np.testing.assert_allclose(by_name.theta0, by_robot.theta0)
+    np.testing.assert_allclose(by_name.step(FAR, FAR), by_robot.step(FAR, FAR))
+    np.testing.assert_allclose(design_pose("book_default"), THETA0)
+    assert gravity_budget("book_default") == gravity_budget(ROBOT)
+    with pytest.raises(ValueError, match="abb_irb360"):
+        design_pose("irb")
+
+
+def test_ltv_core_starts_from_the_design_kalman_filter():
+    """The LTV filter's start is KalmanFilter's covariance on the augmented model."""
+    import control as ct
+
+    from deltalib.mpc import KalmanFilter, augmented_model
+
+    ctrl = robot_controller(ROBOT, "ltv", dt=DT, horizon=5)
+    core = ctrl._ltv
+    assert isinstance(core.design_filter, KalmanFilter)
+    lin = linearize(ROBOT, ctrl.theta0)
+    Ad, Bd = zoh(lin.A, lin.B, DT)
+    model = augmented_model(Ad, Bd, lin.C, "input")
+    np.testing.assert_array_equal(core.A, model.A)
+    _, P, _ = ct.dlqe(model.A, np.eye(9), model.C, core._process_noise(), core.Rn)
+    np.testing.assert_allclose(core.P0, P, rtol=1e-7, atol=1e-12)
+
+
+def test_robot_mpc_records_each_step_in_its_step_log():
+    ctrl = robot_controller(ROBOT, "gravity", dt=DT, horizon=5)
+    for _ in range(3):
+        ctrl.step(THETA0, THETA0)
+    assert len(ctrl.log) == 3 and len(ctrl.step_times) == 3
+    np.testing.assert_array_equal(ctrl.disturbance_history[-1], ctrl.disturbance_estimate)
+    assert ctrl.log.disturbance.shape == (3, 3)
+    ctrl.reset()
+    assert len(ctrl.log) == 0 and ctrl.disturbance_history == []
 
 
 def test_feedforward_that_needs_more_than_the_torque_limit_is_rejected():
