@@ -23,6 +23,57 @@ The cost (per output channel ``j`` and input channel ``l``) is
 with hard limits on the inputs and the moves, soft output limits relaxed by one slack
 ``varepsilon >= 0`` (the Toolbox's ECR = 1), and offset-free tracking through the
 disturbance integrators and the Kalman filter.
+
+Notes on the controller
+-----------------------
+
+*Estimator.* The Kalman filter is designed on the augmented model with
+Toolbox-like defaults: unit-variance white noise on each disturbance integrator
+(``disturbance_variance``) and on each measurement (``measurement_variance``), and
+unit-variance white noise added to each input (``input_noise_variance``) so that
+the filter corrects the plant states too. The covariances are identity matrices in
+the model's own units (deg and N m for the paper's model), as the Toolbox's are in
+its scaled units with unit scale factors; for outputs in rad, 1 rad^2 is a very
+noisy sensor and makes the filter slow, so give e.g. ``measurement_variance=1e-4``.
+``control.dlqe`` returns the predictor gain ``L`` and covariance ``P``; the filter
+gain is ``M = P C^T (C P C^T + R)^{-1}`` (computed here, as the Toolbox uses the
+filtered estimate ``x(k|k)``).
+
+*Which disturbance model.* With ``"output"`` the filter explains a model error as
+an output offset, so a disturbance that enters at the inputs is rejected only as
+fast as the plant's own slowest poles: slowly for lightly damped plants, very
+slowly for the paper's model (undamped modes near ``z = 1``). ``"input"``
+(equation (16) with ``B_d = B_U``) removes such disturbances quickly. Without a
+disturbance both give the same response.
+
+*Terminal cost.* With ``xi = [x; u(k-1)]`` and input ``du``, the stage cost is
+``xi^T Q xi + du^T R du`` with ``Q = diag(C^T W_y^2 C, W_u^2)``, ``R = W_du^2``;
+``P = dare(A_xi, B_xi, Q, R)``. The MPC cost already counts the stage at ``p``,
+so the terminal weight is ``P - Q`` on ``xi(k+p) - xi_s``, where ``xi_s`` is the
+steady state that holds the outputs at the last reference row given the current
+disturbance estimate. It needs positive rate weights.
+
+*Terminal constraint.* With ``terminal_cost="dare"`` and ``terminal_constraint=True``
+(and ``m = p``), the nominal closed loop (model = plant, no disturbance, a constant
+reference whose steady-state input lies within ``terminal_margin`` of the nominal
+one) is recursively feasible, so a QP that is feasible once stays feasible, and
+asymptotically stable (Mayne et al., 2000): the plan shifted by one sample with the
+LQR move appended is feasible and costs less. It guarantees nothing under model
+mismatch or unmeasured disturbances (the estimate moves the target), and soft
+output limits are not part of the set. The constraint is hard: from a state outside
+its feasible region (the region of attraction) the QP is infeasible, and the step
+raises :class:`MPCSolverError`.
+
+*By hand.* The condensed QP (Hessian, linear term, bounds) is written here with
+numpy because DAQP takes dense matrices; it is the same problem cvxpy builds, and
+the tests check that both give the same moves.
+
+*Speed.* With ``backend="qp"`` a step does a handful of NumPy operations on
+preallocated buffers (:class:`~deltalib.mpc.fastpath.FastPath`): the measurement
+update, the linear term and the bounds are one matrix-vector product with a matrix
+composed once, and DAQP keeps its factorisation and active set between steps.
+:attr:`last_solution` is assembled only when it is read. ``deltalib.realtime``
+measures it against DAQP alone (chapter 15 of the book).
 """
 
 from __future__ import annotations
@@ -41,7 +92,6 @@ from .fastpath import FastPath
 from .formulation import (
     CondensedQP,
     Limits,
-    PredictionMatrices,
     QPWeights,
     augmented_model,
     condense,
@@ -154,6 +204,157 @@ def _check_hessian(qp: CondensedQP, plant_A: NDArray) -> None:
         " give a positive rate_weight or output_weight"
         + (f" (condition number {eig[-1] / eig[0]:.1e})" if eig[0] > 0 else "")
     )
+
+
+def _settings(ctrl: LinearMPC, dt, horizon, control_horizon, disturbance_model,
+              terminal_cost, backend, cvxpy_solver, condensing, positives) -> list[float]:
+    """Check and keep the scalar settings; return the positive numbers, checked."""
+    ctrl.dt = positive_float(dt, "dt", _WHERE, unit="s")
+    ctrl.horizon = p = positive_int(horizon, "horizon", _WHERE)
+    ctrl.control_horizon = m = positive_int(control_horizon, "control_horizon", _WHERE)
+    if m > p:
+        raise ValueError(
+            f"LinearMPC: control_horizon ({m}) must not exceed horizon ({p}); lower"
+            " control_horizon or raise horizon"
+        )
+    ctrl.disturbance_model = _choice(disturbance_model, "disturbance_model",
+                                     ("output", "input", None))
+    ctrl.terminal_cost = _choice(terminal_cost, "terminal_cost", ("dare", None))
+    ctrl.backend = _choice(backend, "backend", ("qp", "cvxpy"))
+    if not isinstance(cvxpy_solver, str):
+        raise TypeError(f"LinearMPC: cvxpy_solver must be a string, got {cvxpy_solver!r}")
+    ctrl.cvxpy_solver = _choice(cvxpy_solver.upper(), "cvxpy_solver", ("CLARABEL", "OSQP"))
+    _choice(condensing, "condensing", ("auto", "plain", "prestabilised"))
+    names = ("slack_weight", "measurement_variance", "disturbance_variance",
+             "input_noise_variance")
+    values = [positive_float(v, name, _WHERE) for v, name in zip(positives, names, strict=True)]
+    ctrl.slack_weight = values[0]
+    return values
+
+
+def _models(ctrl: LinearMPC, variances: list[float]) -> None:
+    """The augmented prediction model (16)-(17), its estimator and prediction matrices."""
+    Ap, Bp, Cp = ctrl.plant_discrete
+    ctrl.augmented = aug = augmented_model(Ap, Bp, Cp, ctrl.disturbance_model)
+    ctrl.A, ctrl.B, ctrl.C, ctrl.nx = aug.A, aug.B, aug.C, aug.nx
+    ctrl.estimator = _kalman_filter(aug, input_noise=variances[3],
+                                    disturbance_noise=variances[2],
+                                    measurement_noise=variances[1])
+    ctrl.kalman_gain = ctrl.estimator.gain
+    ctrl.predictor_gain = ctrl.estimator.predictor_gain
+    ctrl.noise_covariances = {"process": ctrl.estimator.process_covariance,
+                              "measurement": ctrl.estimator.measurement_covariance,
+                              "G": ctrl.estimator.noise_input}
+    ctrl.prediction = prediction_matrices(aug.A, aug.B, aug.C, ctrl.horizon,
+                                          ctrl.control_horizon)
+
+
+def _build_qp(ctrl: LinearMPC, condensing: str, terminal_margin) -> None:
+    """The QP that both backends solve (weights, limits, terminal cost and set)."""
+    p, m = ctrl.horizon, ctrl.control_horizon
+    limits = Limits(u_min=ctrl.u_min - ctrl.u_nominal, u_max=ctrl.u_max - ctrl.u_nominal,
+                    du_max=ctrl.du_max, y_min=ctrl.y_min - ctrl.y_nominal,
+                    y_max=ctrl.y_max - ctrl.y_nominal)
+    w = QPWeights(output=ctrl.output_weight, rate=ctrl.rate_weight,
+                  input=ctrl.input_weight, u_target=ctrl.u_target - ctrl.u_nominal,
+                  slack=ctrl.slack_weight if limits.soft else None)
+    if condensing == "auto":
+        condensing = "prestabilised" if (m == p and np.all(ctrl.rate_weight > 0)) else "plain"
+    term = None
+    if ctrl.terminal_cost == "dare":
+        try:
+            term = _terminal(ctrl.augmented, w)
+        except ValueError as exc:
+            raise ValueError(f'LinearMPC: terminal_cost="dare": {exc}') from exc
+    tset = _terminal_set(ctrl, term, limits, terminal_margin) if ctrl.terminal_constraint else None
+    try:
+        ctrl.qp = condense(ctrl.augmented, p, m, w, limits, terminal=term,
+                           condensing=condensing, terminal_set=tset)
+    except ValueError as exc:
+        raise ValueError(f'LinearMPC: condensing="{condensing}": {exc}') from exc
+    ctrl.condensing = condensing
+    _check_hessian(ctrl.qp, ctrl.plant_discrete[0])
+    ctrl.hessian, ctrl.nz = ctrl.qp.H, ctrl.qp.nz
+    ctrl._soft = ctrl.qp.soft
+    ctrl._limits = limits
+
+
+def _terminal_set(ctrl: LinearMPC, term, limits: Limits, margin) -> tuple[NDArray, NDArray]:
+    """The LQR law's maximal admissible set for the tightened input limits."""
+    if term is None:
+        raise ValueError('LinearMPC: terminal_constraint needs terminal_cost="dare" (the'
+                         " terminal set belongs to the LQR law of that cost)")
+    if ctrl.control_horizon != ctrl.horizon:
+        raise ValueError(
+            "LinearMPC: terminal_constraint needs control_horizon = horizon (with"
+            " inputs held after m moves the LQR tail is not a feasible plan)"
+        )
+    half = 0.5 * (limits.u_max - limits.u_min)
+    default = np.where(np.isfinite(half), 0.2 * half, 0.0)
+    c = per_channel(margin, ctrl.nu, "terminal_margin", _WHERE, default=0.0)
+    c = default if margin is None else c
+    lo, hi = limits.u_min + c, limits.u_max - c
+    if np.any(lo >= 0) or np.any(hi <= 0):
+        raise ValueError(
+            f"LinearMPC: terminal_margin {c} leaves no room inside the input limits"
+            " (the nominal input must stay strictly inside the tightened limits);"
+            " give a smaller terminal_margin"
+        )
+    Axi = np.block([[ctrl.plant_discrete[0], ctrl.plant_discrete[1]],
+                    [np.zeros((ctrl.nu, ctrl.nx_plant)), np.eye(ctrl.nu)]])
+    Bxi = np.vstack([ctrl.plant_discrete[1], np.eye(ctrl.nu)])
+    try:
+        aset = lqr_terminal_set(Axi, Bxi, term.gain, du_max=limits.du_max, u_min=lo,
+                                u_max=hi)
+    except ValueError as exc:
+        raise ValueError(
+            f"LinearMPC: the terminal set cannot be computed: {exc}. Give finite input"
+            " or rate limits, or drop terminal_constraint"
+        ) from exc
+    return np.asarray(aset.G), np.asarray(aset.g)
+
+
+def _checked_y(y: ArrayLike, ny: int) -> NDArray[np.float64]:
+    """``y`` as a float array of shape (ny,), or a ValueError saying what is wrong."""
+    try:
+        yv = np.asarray(y, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"LinearMPC.step: y must be {ny} numbers, got {y!r}") from exc
+    if yv.shape != (ny,):
+        raise ValueError(
+            f"LinearMPC.step: y must have shape ({ny},) (one value per output),"
+            f" got shape {yv.shape}"
+        )
+    if not np.all(np.isfinite(yv)):
+        raise ValueError(f"LinearMPC.step: y must be finite (no NaN or inf), got {yv}")
+    return yv
+
+
+def _preview(r: ArrayLike, p: int, ny: int) -> NDArray[np.float64]:
+    """The reference rows r(k+1..k+p), shape (p, ny), checked (see reference_preview)."""
+    try:
+        arr = np.asarray(r, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(
+            f"LinearMPC.step: r must be numbers of shape ({ny},) or (k, {ny})"
+        ) from exc
+    if arr.ndim == 1 and arr.shape == (ny,):
+        arr = np.broadcast_to(arr, (p, ny))
+    elif arr.ndim == 2 and arr.shape[1] == ny and arr.shape[0] >= 1:
+        if arr.shape[0] < p:
+            arr = np.vstack([arr, np.repeat(arr[-1:], p - arr.shape[0], axis=0)])
+        else:
+            arr = arr[:p]
+    else:
+        raise ValueError(
+            f"LinearMPC.step: r must have shape ({ny},) (one value per output) or"
+            f" (k, {ny}) (a preview of the next k samples), got shape {arr.shape}"
+        )
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(
+            f"LinearMPC.step: r must be finite (no NaN or inf), got {np.asarray(r)}"
+        )
+    return np.array(arr)
 
 
 class LinearMPC:
@@ -270,55 +471,8 @@ class LinearMPC:
     last_solution : MPCSolution or None
         The plan of the last :meth:`step`.
 
-    Notes
-    -----
-    *Estimator.* The Kalman filter is designed on the augmented model with
-    Toolbox-like defaults: unit-variance white noise on each disturbance integrator
-    (``disturbance_variance``) and on each measurement (``measurement_variance``), and
-    unit-variance white noise added to each input (``input_noise_variance``) so that
-    the filter corrects the plant states too. The covariances are identity matrices in
-    the model's own units (deg and N m for the paper's model), as the Toolbox's are in
-    its scaled units with unit scale factors; for outputs in rad, 1 rad^2 is a very
-    noisy sensor and makes the filter slow, so give e.g. ``measurement_variance=1e-4``.
-    ``control.dlqe`` returns the predictor gain ``L`` and covariance ``P``; the filter
-    gain is ``M = P C^T (C P C^T + R)^{-1}`` (computed here, as the Toolbox uses the
-    filtered estimate ``x(k|k)``).
-
-    *Which disturbance model.* With ``"output"`` the filter explains a model error as
-    an output offset, so a disturbance that enters at the inputs is rejected only as
-    fast as the plant's own slowest poles: slowly for lightly damped plants, very
-    slowly for the paper's model (undamped modes near ``z = 1``). ``"input"``
-    (equation (16) with ``B_d = B_U``) removes such disturbances quickly. Without a
-    disturbance both give the same response.
-
-    *Terminal cost.* With ``xi = [x; u(k-1)]`` and input ``du``, the stage cost is
-    ``xi^T Q xi + du^T R du`` with ``Q = diag(C^T W_y^2 C, W_u^2)``, ``R = W_du^2``;
-    ``P = dare(A_xi, B_xi, Q, R)``. The MPC cost already counts the stage at ``p``,
-    so the terminal weight is ``P - Q`` on ``xi(k+p) - xi_s``, where ``xi_s`` is the
-    steady state that holds the outputs at the last reference row given the current
-    disturbance estimate. It needs positive rate weights.
-
-    *Terminal constraint.* With ``terminal_cost="dare"`` and ``terminal_constraint=True``
-    (and ``m = p``), the nominal closed loop (model = plant, no disturbance, a constant
-    reference whose steady-state input lies within ``terminal_margin`` of the nominal
-    one) is recursively feasible, so a QP that is feasible once stays feasible, and
-    asymptotically stable (Mayne et al., 2000): the plan shifted by one sample with the
-    LQR move appended is feasible and costs less. It guarantees nothing under model
-    mismatch or unmeasured disturbances (the estimate moves the target), and soft
-    output limits are not part of the set. The constraint is hard: from a state outside
-    its feasible region (the region of attraction) the QP is infeasible, and the step
-    raises :class:`MPCSolverError`.
-
-    *By hand.* The condensed QP (Hessian, linear term, bounds) is written here with
-    numpy because DAQP takes dense matrices; it is the same problem cvxpy builds, and
-    the tests check that both give the same moves.
-
-    *Speed.* With ``backend="qp"`` a step does a handful of NumPy operations on
-    preallocated buffers (:class:`~deltalib.mpc.fastpath.FastPath`): the measurement
-    update, the linear term and the bounds are one matrix-vector product with a matrix
-    composed once, and DAQP keeps its factorisation and active set between steps.
-    :attr:`last_solution` is assembled only when it is read. ``deltalib.realtime``
-    measures it against DAQP alone (chapter 15 of the book).
+    See the module :mod:`deltalib.mpc.controller` for the notes on the estimator, the
+    disturbance models, the terminal cost and constraint, and speed.
     """
 
     def __init__(
@@ -352,30 +506,12 @@ class LinearMPC:
         terminal_constraint: bool = False,
         terminal_margin: float | ArrayLike | None = None,
     ):
-        self.dt = dt = positive_float(dt, "dt", _WHERE, unit="s")
-        self.horizon = p = positive_int(horizon, "horizon", _WHERE)
-        self.control_horizon = m = positive_int(control_horizon, "control_horizon", _WHERE)
-        if m > p:
-            raise ValueError(
-                f"LinearMPC: control_horizon ({m}) must not exceed horizon ({p}); lower"
-                " control_horizon or raise horizon"
-            )
-        self.disturbance_model = _choice(disturbance_model, "disturbance_model",
-                                         ("output", "input", None))
-        self.terminal_cost = _choice(terminal_cost, "terminal_cost", ("dare", None))
-        self.backend = _choice(backend, "backend", ("qp", "cvxpy"))
-        if not isinstance(cvxpy_solver, str):
-            raise TypeError(f"LinearMPC: cvxpy_solver must be a string, got {cvxpy_solver!r}")
-        self.cvxpy_solver = _choice(cvxpy_solver.upper(), "cvxpy_solver", ("CLARABEL", "OSQP"))
-        _choice(condensing, "condensing", ("auto", "plain", "prestabilised"))
-        variances = [positive_float(v, name, _WHERE) for v, name in (
-            (slack_weight, "slack_weight"), (measurement_variance, "measurement_variance"),
-            (disturbance_variance, "disturbance_variance"),
-            (input_noise_variance, "input_noise_variance"))]
-        self.slack_weight = variances[0]
+        variances = _settings(self, dt, horizon, control_horizon, disturbance_model,
+                              terminal_cost, backend, cvxpy_solver, condensing,
+                              (slack_weight, measurement_variance, disturbance_variance,
+                               input_noise_variance))
         options = check_options(solver_options, backend, self.cvxpy_solver)
-
-        Ap, Bp, Cp = _discrete_plant(model, dt)
+        Ap, Bp, Cp = _discrete_plant(model, self.dt)
         self.model = model
         self.plant_discrete = (Ap, Bp, Cp)
         self.nx_plant, self.nu = Bp.shape
@@ -390,93 +526,18 @@ class LinearMPC:
         self.y_nominal = per_channel(y_nominal, ny, "y_nominal", _WHERE, default=0.0)
         self.u_target = per_channel(u_target, nu, "u_target", _WHERE, default=0.0)
         _limits(self, u_min, u_max, du_max, y_min, y_max)
-
-        # the augmented prediction model (16)-(17) and its estimator
-        self.augmented = aug = augmented_model(Ap, Bp, Cp, disturbance_model)
-        self.A, self.B, self.C, self.nx = aug.A, aug.B, aug.C, aug.nx
-        self._Bd, self._Dd = aug.Bd, aug.Dd
-        self.estimator = _kalman_filter(aug, input_noise=variances[3],
-                                        disturbance_noise=variances[2],
-                                        measurement_noise=variances[1])
-        self.kalman_gain = self.estimator.gain
-        self.predictor_gain = self.estimator.predictor_gain
-        self.noise_covariances = {"process": self.estimator.process_covariance,
-                                  "measurement": self.estimator.measurement_covariance,
-                                  "G": self.estimator.noise_input}
-        self.prediction: PredictionMatrices = prediction_matrices(aug.A, aug.B, aug.C, p, m)
-
-        # the QP, shared by both backends
-        limits = Limits(u_min=self.u_min - self.u_nominal, u_max=self.u_max - self.u_nominal,
-                        du_max=self.du_max, y_min=self.y_min - self.y_nominal,
-                        y_max=self.y_max - self.y_nominal)
-        w = QPWeights(output=self.output_weight, rate=self.rate_weight,
-                      input=self.input_weight, u_target=self.u_target - self.u_nominal,
-                      slack=self.slack_weight if limits.soft else None)
-        if condensing == "auto":
-            condensing = "prestabilised" if (m == p and np.all(self.rate_weight > 0)) else "plain"
-        term = None
-        if terminal_cost == "dare":
-            try:
-                term = _terminal(aug, w)
-            except ValueError as exc:
-                raise ValueError(f'LinearMPC: terminal_cost="dare": {exc}') from exc
+        _models(self, variances)
         self.terminal_constraint = bool(terminal_constraint)
-        tset = None
-        if self.terminal_constraint:
-            tset = self._terminal_set(term, limits, terminal_margin)
-        try:
-            self.qp = qp = condense(aug, p, m, w, limits, terminal=term, condensing=condensing,
-                                    terminal_set=tset)
-        except ValueError as exc:
-            raise ValueError(f'LinearMPC: condensing="{condensing}": {exc}') from exc
-        self.condensing = condensing
-        _check_hessian(qp, Ap)
-        self.hessian, self.nz = qp.H, qp.nz
-        self._soft = qp.soft
-        self._limits = limits
+        _build_qp(self, condensing, terminal_margin)
         if backend == "qp":
-            self._solver: Any = DAQPBackend(qp, options)
-            self._fast: FastPath | None = FastPath(qp, self.kalman_gain, aug.A, aug.B, aug.C,
-                                                   self.y_nominal, self._solver)
+            self._solver: Any = DAQPBackend(self.qp, options)
+            self._fast: FastPath | None = FastPath(self.qp, self.kalman_gain, self.A, self.B,
+                                                   self.C, self.y_nominal, self._solver)
         else:
-            self._solver = CvxpyBackend(qp, limits, self.cvxpy_solver, options)
+            self._solver = CvxpyBackend(self.qp, self._limits, self.cvxpy_solver, options)
             self._fast = None
         self._yshape = (ny,)
         self.reset()
-
-    def _terminal_set(self, term, limits: Limits, margin) -> tuple[NDArray, NDArray]:
-        """The LQR law's maximal admissible set for the tightened input limits."""
-        if term is None:
-            raise ValueError('LinearMPC: terminal_constraint needs terminal_cost="dare" (the'
-                             " terminal set belongs to the LQR law of that cost)")
-        if self.control_horizon != self.horizon:
-            raise ValueError(
-                "LinearMPC: terminal_constraint needs control_horizon = horizon (with"
-                " inputs held after m moves the LQR tail is not a feasible plan)"
-            )
-        half = 0.5 * (limits.u_max - limits.u_min)
-        default = np.where(np.isfinite(half), 0.2 * half, 0.0)
-        c = per_channel(margin, self.nu, "terminal_margin", _WHERE, default=0.0)
-        c = default if margin is None else c
-        lo, hi = limits.u_min + c, limits.u_max - c
-        if np.any(lo >= 0) or np.any(hi <= 0):
-            raise ValueError(
-                f"LinearMPC: terminal_margin {c} leaves no room inside the input limits"
-                " (the nominal input must stay strictly inside the tightened limits);"
-                " give a smaller terminal_margin"
-            )
-        Axi = np.block([[self.plant_discrete[0], self.plant_discrete[1]],
-                        [np.zeros((self.nu, self.nx_plant)), np.eye(self.nu)]])
-        Bxi = np.vstack([self.plant_discrete[1], np.eye(self.nu)])
-        try:
-            aset = lqr_terminal_set(Axi, Bxi, term.gain, du_max=limits.du_max, u_min=lo,
-                                    u_max=hi)
-        except ValueError as exc:
-            raise ValueError(
-                f"LinearMPC: the terminal set cannot be computed: {exc}. Give finite input"
-                " or rate limits, or drop terminal_constraint"
-            ) from exc
-        return np.asarray(aset.G), np.asarray(aset.g)
 
     # ------------------------------------------------------------------ the loop
     def reset(self, x_pred: ArrayLike | None = None, u_prev: ArrayLike | None = None) -> None:
@@ -617,30 +678,7 @@ class LinearMPC:
         -------
         ndarray, shape (p, ny)
         """
-        p, ny = self.horizon, self.ny
-        try:
-            arr = np.asarray(r, dtype=float)
-        except (TypeError, ValueError) as exc:
-            raise ValueError(
-                f"LinearMPC.step: r must be numbers of shape ({ny},) or (k, {ny})"
-            ) from exc
-        if arr.ndim == 1 and arr.shape == (ny,):
-            arr = np.broadcast_to(arr, (p, ny))
-        elif arr.ndim == 2 and arr.shape[1] == ny and arr.shape[0] >= 1:
-            if arr.shape[0] < p:
-                arr = np.vstack([arr, np.repeat(arr[-1:], p - arr.shape[0], axis=0)])
-            else:
-                arr = arr[:p]
-        else:
-            raise ValueError(
-                f"LinearMPC.step: r must have shape ({ny},) (one value per output) or"
-                f" (k, {ny}) (a preview of the next k samples), got shape {arr.shape}"
-            )
-        if not np.all(np.isfinite(arr)):
-            raise ValueError(
-                f"LinearMPC.step: r must be finite (no NaN or inf), got {np.asarray(r)}"
-            )
-        return np.array(arr)
+        return _preview(r, self.horizon, self.ny)
 
     def step(self, y: ArrayLike, r: ArrayLike) -> NDArray[np.float64]:
         """One control step: update the estimate with ``y``, solve the QP, return ``u``.
@@ -681,19 +719,7 @@ class LinearMPC:
         return u + self.u_nominal
 
     def _checked_y(self, y: ArrayLike) -> NDArray[np.float64]:
-        """``y`` as a float array of shape (ny,), or a ValueError saying what is wrong."""
-        try:
-            yv = np.asarray(y, dtype=float)
-        except (TypeError, ValueError) as exc:
-            raise ValueError(f"LinearMPC.step: y must be {self.ny} numbers, got {y!r}") from exc
-        if yv.shape != (self.ny,):
-            raise ValueError(
-                f"LinearMPC.step: y must have shape ({self.ny},) (one value per output),"
-                f" got shape {yv.shape}"
-            )
-        if not np.all(np.isfinite(yv)):
-            raise ValueError(f"LinearMPC.step: y must be finite (no NaN or inf), got {yv}")
-        return yv
+        return _checked_y(y, self.ny)
 
     def _step_fast(self, y: ArrayLike, r: ArrayLike) -> NDArray[np.float64]:
         """:meth:`step` on the fast path (:class:`~deltalib.mpc.fastpath.FastPath`)."""

@@ -653,6 +653,136 @@ class Limits:
         return bool(np.any(np.isfinite(self.y_min)) or np.any(np.isfinite(self.y_max)))
 
 
+@dataclass(frozen=True)
+class _Dims:
+    """Sizes of the QP: states, inputs, outputs, horizons, and whether there is a slack."""
+
+    nx: int
+    nu: int
+    ny: int
+    p: int
+    m: int
+    soft: bool
+
+    @property
+    def nv(self) -> int:
+        return self.m * self.nu
+
+    @property
+    def nz(self) -> int:
+        return self.nv + (1 if self.soft else 0)
+
+    @property
+    def ns(self) -> int:  # s = [X0; rvec; 1]
+        return self.nx + self.nu + self.p * self.ny + 1
+
+    def on_s(self, Mx=None, Mr=None, const=None, rows: int = 1) -> NDArray:
+        """Rows of a map on ``s = [X0; rvec; 1]`` from its three parts."""
+        n = self.nx + self.nu
+        out = np.zeros((rows, self.ns))
+        if Mx is not None:
+            out[:, :n] = Mx
+        if Mr is not None:
+            out[:, n:n + self.p * self.ny] = Mr
+        if const is not None:
+            out[:, -1] = const
+        return out
+
+
+def _quadratic_cost(pr: LiftedPrediction, weights: QPWeights, terminal: TerminalCost | None,
+                    d: _Dims) -> tuple[NDArray, NDArray]:
+    """The Hessian ``H`` and the map ``F`` of the linear term ``f = F s``."""
+    p, m, nx, nu, ny, nv, nz, ns, soft = d.p, d.m, d.nx, d.nu, d.ny, d.nv, d.nz, d.ns, d.soft
+    on_s = d.on_s
+    # cost: 0.5 z^T H z + f^T z, with f = F s (the dU part; the slack's is constant)
+    Qy = np.tile(weights.output, p) ** 2
+    Qd = np.tile(weights.rate, m) ** 2
+    Qu = np.tile(weights.input, p) ** 2
+    ut = np.tile(weights.u_target, p)
+    Hv = (pr.Y_z.T @ (Qy[:, None] * pr.Y_z) + pr.D_z.T @ (Qd[:, None] * pr.D_z)
+          + pr.U_z.T @ (Qu[:, None] * pr.U_z))
+    Fx = (pr.Y_z.T @ (Qy[:, None] * pr.Y_x) + pr.D_z.T @ (Qd[:, None] * pr.D_x)
+          + pr.U_z.T @ (Qu[:, None] * pr.U_x))
+    Fr = -pr.Y_z.T * Qy[None, :]
+    f0 = -pr.U_z.T @ (Qu * ut)
+    if terminal is not None:
+        E_x, E_z, E_r = _terminal_maps(pr, terminal, nx, nu)
+        LE = terminal.factor @ E_z
+        Hv = Hv + LE.T @ LE
+        Fx = Fx + LE.T @ (terminal.factor @ E_x)
+        Fr = Fr.copy()
+        Fr[:, (p - 1) * ny:] -= LE.T @ (terminal.factor @ E_r)
+    H = np.zeros((nz, nz))
+    H[:nv, :nv] = 2 * Hv
+    F = np.zeros((nz, ns))
+    F[:nv] = on_s(2 * Fx, 2 * Fr, 2 * f0, rows=nv)
+    if soft:
+        H[nv, nv] = 2 * weights.slack
+        F[nv, -1] = weights.slack
+    H = 0.5 * (H + H.T)
+
+    return H, F
+
+
+def _constraint_rows(pr: LiftedPrediction, limits: Limits, terminal: TerminalCost | None,
+                     terminal_set, d: _Dims, *, plain: bool):
+    """The rows ``A_con`` and their bound maps: two-sided, lower-only, upper-only."""
+    p, m, nx, nu, ny, nv, nz, ns, soft = d.p, d.m, d.nx, d.nu, d.ny, d.nv, d.nz, d.ns, d.soft
+    on_s = d.on_s
+    # constraint rows: (row of z, lower map or None, upper map or None)
+    two, lower, upper = [], [], []
+
+    def add(Az, base_x, lo_const, hi_const, slack_coef=0.0):
+        """Rows ``lo_const - base_x X0 <= Az z (+ slack) <= hi_const - base_x X0``."""
+        for r in range(Az.shape[0]):
+            row = np.zeros(nz)
+            row[:nv] = Az[r]
+            lo_f, hi_f = np.isfinite(lo_const[r]), np.isfinite(hi_const[r])
+            lo_map = on_s(-base_x[r:r + 1], None, lo_const[r], rows=1)[0] if lo_f else None
+            hi_map = on_s(-base_x[r:r + 1], None, hi_const[r], rows=1)[0] if hi_f else None
+            if slack_coef:
+                row[nv] = slack_coef
+            if lo_f and hi_f:
+                two.append((row, lo_map, hi_map))
+            elif lo_f:
+                lower.append((row, lo_map, None))
+            elif hi_f:
+                upper.append((row, None, hi_map))
+
+    z_lower = np.full(nz, -np.inf)
+    z_upper = np.full(nz, np.inf)
+    dmax = np.tile(limits.du_max, m)
+    if plain:
+        z_lower[:nv], z_upper[:nv] = -dmax, dmax  # the moves themselves
+    else:
+        add(pr.D_z, pr.D_x, -dmax, dmax)
+    add(pr.U_z[:nv], pr.U_x[:nv], np.tile(limits.u_min, m), np.tile(limits.u_max, m))
+    if soft:
+        z_lower[nv] = 0.0
+        ylo = np.tile(limits.y_min, p)
+        yhi = np.tile(limits.y_max, p)
+        inf = np.full(p * ny, np.inf)
+        add(pr.Y_z, pr.Y_x, ylo, inf, slack_coef=1.0)  # y + eps >= y_min
+        add(pr.Y_z, pr.Y_x, -inf, yhi, slack_coef=-1.0)  # y - eps <= y_max
+    if terminal_set is not None:
+        if terminal is None:
+            raise ValueError("condense: a terminal set needs the terminal cost's target maps")
+        Gt, gt = (np.asarray(a, dtype=float) for a in terminal_set)
+        E_x, E_z, E_r = _terminal_maps(pr, terminal, nx, nu)
+        Mr = np.zeros((Gt.shape[0], p * ny))
+        Mr[:, (p - 1) * ny:] = Gt @ E_r
+        hi_maps = on_s(-Gt @ E_x, Mr, gt, rows=Gt.shape[0])
+        for r in range(Gt.shape[0]):
+            row = np.zeros(nz)
+            row[:nv] = Gt[r] @ E_z
+            upper.append((row, None, hi_maps[r]))
+    rows = two + lower + upper
+    A_con = np.array([r[0] for r in rows]).reshape(len(rows), nz)
+    L = np.array([r[1] for r in two + lower]).reshape(len(two) + len(lower), ns)
+    U = np.array([r[2] for r in two + upper]).reshape(len(two) + len(upper), ns)
+    return (A_con, L, U, len(two), len(lower), len(upper), z_lower, z_upper)
+
+
 def condense(model: AugmentedModel, horizon: int, control_horizon: int, weights: QPWeights,
              limits: Limits, *, terminal: TerminalCost | None = None,
              condensing: str = "plain",
@@ -681,7 +811,6 @@ def condense(model: AugmentedModel, horizon: int, control_horizon: int, weights:
     """
     p, m = int(horizon), int(control_horizon)
     nx, nu, ny = model.nx, model.B.shape[1], model.C.shape[0]
-    n = nx + nu
     gain = None
     if condensing == "prestabilised":
         gain = terminal.gain if terminal is not None else lqr_move_gain(model, weights)[0]
@@ -689,101 +818,12 @@ def condense(model: AugmentedModel, horizon: int, control_horizon: int, weights:
         raise ValueError(f'condense: condensing must be "plain" or "prestabilised", got'
                          f' {condensing!r}')
     pr = lifted_prediction(model, p, m, gain)
-    soft = limits.soft
-    nv = m * nu
-    nz = nv + (1 if soft else 0)
-    ns = n + p * ny + 1  # s = [X0; rvec; 1]
-    cX, cR = slice(0, n), slice(n, n + p * ny)
-
-    def on_s(Mx=None, Mr=None, const=None, rows=None):
-        out = np.zeros((rows, ns))
-        if Mx is not None:
-            out[:, cX] = Mx
-        if Mr is not None:
-            out[:, cR] = Mr
-        if const is not None:
-            out[:, -1] = const
-        return out
-
-    # cost: 0.5 z^T H z + f^T z, with f = F s (the dU part; the slack's is constant)
-    Qy = np.tile(weights.output, p) ** 2
-    Qd = np.tile(weights.rate, m) ** 2
-    Qu = np.tile(weights.input, p) ** 2
-    ut = np.tile(weights.u_target, p)
-    Hv = (pr.Y_z.T @ (Qy[:, None] * pr.Y_z) + pr.D_z.T @ (Qd[:, None] * pr.D_z)
-          + pr.U_z.T @ (Qu[:, None] * pr.U_z))
-    Fx = (pr.Y_z.T @ (Qy[:, None] * pr.Y_x) + pr.D_z.T @ (Qd[:, None] * pr.D_x)
-          + pr.U_z.T @ (Qu[:, None] * pr.U_x))
-    Fr = -pr.Y_z.T * Qy[None, :]
-    f0 = -pr.U_z.T @ (Qu * ut)
-    if terminal is not None:
-        E_x, E_z, E_r = _terminal_maps(pr, terminal, nx, nu)
-        LE = terminal.factor @ E_z
-        Hv = Hv + LE.T @ LE
-        Fx = Fx + LE.T @ (terminal.factor @ E_x)
-        Fr = Fr.copy()
-        Fr[:, (p - 1) * ny:] -= LE.T @ (terminal.factor @ E_r)
-    H = np.zeros((nz, nz))
-    H[:nv, :nv] = 2 * Hv
-    F = np.zeros((nz, ns))
-    F[:nv] = on_s(2 * Fx, 2 * Fr, 2 * f0, rows=nv)
-    if soft:
-        H[nv, nv] = 2 * weights.slack
-        F[nv, -1] = weights.slack
-    H = 0.5 * (H + H.T)
-
-    # constraint rows: (row of z, lower map or None, upper map or None)
-    two, lower, upper = [], [], []
-
-    def add(Az, base_x, lo_const, hi_const, slack_coef=0.0):
-        """Rows ``lo_const - base_x X0 <= Az z (+ slack) <= hi_const - base_x X0``."""
-        for r in range(Az.shape[0]):
-            row = np.zeros(nz)
-            row[:nv] = Az[r]
-            lo_f, hi_f = np.isfinite(lo_const[r]), np.isfinite(hi_const[r])
-            lo_map = on_s(-base_x[r:r + 1], None, lo_const[r], rows=1)[0] if lo_f else None
-            hi_map = on_s(-base_x[r:r + 1], None, hi_const[r], rows=1)[0] if hi_f else None
-            if slack_coef:
-                row[nv] = slack_coef
-            if lo_f and hi_f:
-                two.append((row, lo_map, hi_map))
-            elif lo_f:
-                lower.append((row, lo_map, None))
-            elif hi_f:
-                upper.append((row, None, hi_map))
-
-    z_lower = np.full(nz, -np.inf)
-    z_upper = np.full(nz, np.inf)
-    dmax = np.tile(limits.du_max, m)
-    if gain is None:
-        z_lower[:nv], z_upper[:nv] = -dmax, dmax  # the moves themselves
-    else:
-        add(pr.D_z, pr.D_x, -dmax, dmax)
-    add(pr.U_z[:nv], pr.U_x[:nv], np.tile(limits.u_min, m), np.tile(limits.u_max, m))
-    if soft:
-        z_lower[nv] = 0.0
-        ylo = np.tile(limits.y_min, p)
-        yhi = np.tile(limits.y_max, p)
-        inf = np.full(p * ny, np.inf)
-        add(pr.Y_z, pr.Y_x, ylo, inf, slack_coef=1.0)  # y + eps >= y_min
-        add(pr.Y_z, pr.Y_x, -inf, yhi, slack_coef=-1.0)  # y - eps <= y_max
-    if terminal_set is not None:
-        if terminal is None:
-            raise ValueError("condense: a terminal set needs the terminal cost's target maps")
-        Gt, gt = (np.asarray(a, dtype=float) for a in terminal_set)
-        E_x, E_z, E_r = _terminal_maps(pr, terminal, nx, nu)
-        Mr = np.zeros((Gt.shape[0], p * ny))
-        Mr[:, (p - 1) * ny:] = Gt @ E_r
-        hi_maps = on_s(-Gt @ E_x, Mr, gt, rows=Gt.shape[0])
-        for r in range(Gt.shape[0]):
-            row = np.zeros(nz)
-            row[:nv] = Gt[r] @ E_z
-            upper.append((row, None, hi_maps[r]))
-    rows = two + lower + upper
-    A_con = np.array([r[0] for r in rows]).reshape(len(rows), nz)
-    L = np.array([r[1] for r in two + lower]).reshape(len(two) + len(lower), ns)
-    U = np.array([r[2] for r in two + upper]).reshape(len(two) + len(upper), ns)
-    return CondensedQP(H=H, F=F, A_con=A_con, L=L, U=U, n_two=len(two),
-                       n_lower=len(lower), n_upper=len(upper), z_lower=z_lower,
+    dims = _Dims(nx=nx, nu=nu, ny=ny, p=p, m=m, soft=limits.soft)
+    H, F = _quadratic_cost(pr, weights, terminal, dims)
+    rows = _constraint_rows(pr, limits, terminal, terminal_set, dims, plain=gain is None)
+    A_con, L, U, n_two, n_lower, n_upper, z_lower, z_upper = rows
+    soft = dims.soft
+    return CondensedQP(H=H, F=F, A_con=A_con, L=L, U=U, n_two=n_two,
+                       n_lower=n_lower, n_upper=n_upper, z_lower=z_lower,
                        z_upper=z_upper, prediction=pr, weights=weights, terminal=terminal,
                        soft=soft, condensing=condensing, terminal_set=terminal_set)
