@@ -7,6 +7,13 @@ plant output ``y[k]`` and the reference, returns ``u[k]``, and the plant integra
 discretisation; a python-control ``NonlinearIOSystem`` is integrated over each interval
 with :func:`scipy.integrate.solve_ivp` (or, with ``integrator="rk4"`` or ``"rk2"``,
 with fixed Runge-Kutta steps, for fast loops).
+
+The fixed steps are the classical fourth-order Runge-Kutta method (``"rk4"``, four
+evaluations of the dynamics per step) and the second-order midpoint method (``"rk2"``,
+two). They are written here by hand: for a fast loop, e.g. 1 kHz, starting
+``solve_ivp`` afresh on every interval costs more than the fixed steps. At 1 ms on the
+robot RK4 agrees with the adaptive default to about 1e-9 deg and RK2 to about 1e-3 deg
+(see the tests).
 """
 
 from __future__ import annotations
@@ -601,6 +608,28 @@ def _limit(controller: Any, name: str) -> NDArray | None:
     return None if v is None else np.asarray(v, dtype=float)
 
 
+def _loop(controller: Any, sampled: _SampledPlant, ref: Any, dist: Any, x: NDArray,
+          t: NDArray, horizon: int, preview: bool) -> tuple[NDArray, ...]:
+    """The closed loop over the samples ``t``: the arrays y, u, r, x, d of the result."""
+    n, dt = t.size, sampled.dt
+    nx, ny = sampled.nx, sampled.ny
+    nu = sampled.plant.ninputs
+    Y, U, R, X, D = (np.zeros((n, k)) for k in (ny, nu, ny, nx, nu))
+    u_held = np.zeros(nu)  # for an output with feedthrough before the first move
+    for k in range(n):
+        tk = t[k]
+        dk = _at(dist, tk, nu, "input_disturbance")
+        yk = sampled.output(tk, x, u_held + dk)
+        rk = _at(ref, tk, ny, "reference")
+        rstep = _reference_for_step(ref, rk, tk, dt, ny, horizon, preview)
+        uk = _controller_input(controller, yk, rstep, nu, tk)
+        X[k], Y[k], U[k], R[k], D[k] = x, yk, uk, rk, dk
+        u_held = uk
+        if k < n - 1:
+            x = sampled.advance(tk, x, uk + dk)
+    return Y, U, R, X, D
+
+
 def simulate(
     plant: ct.StateSpace | ct.NonlinearIOSystem,
     controller: Controller,
@@ -655,14 +684,9 @@ def simulate(
         :func:`scipy.integrate.solve_ivp` settings for a nonlinear continuous plant.
     integrator : {"solve_ivp", "rk4", "rk2"}, default "solve_ivp"
         How a nonlinear continuous plant is integrated over each sample interval:
-        adaptively with :func:`scipy.integrate.solve_ivp` (``rtol``, ``atol``,
-        ``method``), or with ``substeps`` fixed steps of the classical fourth-order
-        Runge-Kutta method (``"rk4"``, four evaluations of the dynamics per step) or of
-        the second-order midpoint method (``"rk2"``, two). They are written here by
-        hand: for a fast loop, e.g. 1 kHz, starting ``solve_ivp`` afresh on every
-        interval costs more than the fixed steps. At 1 ms on the robot RK4 agrees with
-        the adaptive default to about 1e-9 deg and RK2 to about 1e-3 deg (see the
-        tests). Ignored for a linear plant (advanced exactly).
+        adaptively by :func:`scipy.integrate.solve_ivp`, or by ``substeps`` fixed steps
+        of fourth- or second-order Runge-Kutta (see the module docstring). Ignored for
+        a linear plant (advanced exactly).
     substeps : int, default 1
         Number of fixed steps per sample interval.
 
@@ -674,14 +698,12 @@ def simulate(
     Raises
     ------
     TypeError
-        For a plant of another kind (e.g. a preset name or a DeltaRobot), a controller
-        without ``dt`` and ``step``, or a duration, ``substeps``, reference or
-        disturbance that is not numbers.
+        For a plant of another kind (e.g. a preset name), a controller without ``dt``
+        and ``step``, or a duration, ``substeps`` or signal that is not numbers.
     ValueError
-        For mismatched sizes or sample times, a negative duration or one that means
-        more than :data:`~deltalib.validation.MAX_SAMPLES` samples, a
-        reference/disturbance of the wrong shape, or a controller whose ``step``
-        returns the wrong number of inputs (the message names the controller).
+        For mismatched sizes or sample times, a negative duration or one of more than
+        :data:`~deltalib.validation.MAX_SAMPLES` samples, a signal of the wrong shape,
+        or a controller that returns the wrong number of inputs (named).
     """
     _check_plant(plant)
     nx, nu, ny = plant.nstates, plant.ninputs, plant.noutputs
@@ -695,24 +717,10 @@ def simulate(
     horizon = int(getattr(controller, "horizon", 1) or 1)
     sampled = _SampledPlant(plant, dt, integrator=integrator, substeps=substeps,
                             method=method, rtol=rtol, atol=atol)
-
     t = np.arange(n) * dt
-    Y, U, R, X, D = (np.zeros((n, k)) for k in (ny, nu, ny, nx, nu))
     if reset and callable(getattr(controller, "reset", None)):
         controller.reset()
-    u_held = np.zeros(nu)  # for an output with feedthrough before the first move
-    for k in range(n):
-        tk = t[k]
-        dk = _at(dist, tk, nu, "input_disturbance")
-        yk = sampled.output(tk, x, u_held + dk)
-        rk = _at(ref, tk, ny, "reference")
-        rstep = _reference_for_step(ref, rk, tk, dt, ny, horizon, preview)
-        uk = _controller_input(controller, yk, rstep, nu, tk)
-        X[k], Y[k], U[k], R[k], D[k] = x, yk, uk, rk, dk
-        u_held = uk
-        if k < n - 1:
-            x = sampled.advance(tk, x, uk + dk)
-
+    Y, U, R, X, D = _loop(controller, sampled, ref, dist, x, t, horizon, preview)
     onames, inames = list(plant.output_labels), list(plant.input_labels)
     return SimulationResult(
         t=t, y=Y, u=U, r=R, x=X, d=D, dt=dt, output_names=onames, input_names=inames,
