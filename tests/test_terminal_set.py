@@ -394,7 +394,7 @@ def test_lqr_terminal_set_output_limits_shrink_it():
         (dict(du_max=1.0, y_max=1.0), "need the output matrix C"),
         (dict(du_max=1.0, C=np.ones((1, 5)), y_max=1.0, y_min=-1.0), "C must have"),
         (dict(du_max=1.0, u_min=np.nan), "NaN"),
-        (dict(du_max=[1.0, 2.0]), "one per channel"),
+        (dict(du_max=[1.0, 2.0]), "one value per channel"),
     ],
 )
 def test_lqr_terminal_set_errors(kwargs, message):

@@ -39,6 +39,8 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import linprog
 from scipy.spatial import HalfspaceIntersection
 
+from ..validation import per_channel, positive_int
+
 __all__ = [
     "AdmissibleSet",
     "chebyshev_center",
@@ -51,6 +53,7 @@ __all__ = [
 ]
 
 _NAME = "maximal_admissible_set"
+_LQR = "lqr_terminal_set"
 
 
 @dataclass(frozen=True, eq=False)
@@ -205,11 +208,7 @@ def remove_redundant_rows(
 
 # ---------------------------------------------------------------------- the algorithm
 def _check_options(max_iterations: object, tol: object, func: str) -> None:
-    if isinstance(max_iterations, bool) or not isinstance(max_iterations, int | np.integer):
-        raise TypeError(f"{func}: max_iterations must be an integer, got"
-                        f" {_short(max_iterations)}")
-    if max_iterations < 1:
-        raise ValueError(f"{func}: max_iterations must be >= 1, got {max_iterations}")
+    positive_int(max_iterations, "max_iterations", func)
     if isinstance(tol, bool) or not isinstance(tol, int | float | np.floating | np.integer):
         raise TypeError(f"{func}: tol must be a number, got {_short(tol)}")
     if not (np.isfinite(tol) and tol >= 0):
@@ -324,6 +323,14 @@ def maximal_admissible_set(
     >>> G.shape
     (4, 2)
     """
+    A, H, h, index = _checked_problem(A, H, h, max_iterations, tol)
+    # Scale each row to c x <= 1: tol is then relative to the bound.
+    return _gilbert_tan(A, H[index] / h[index, None], index, max_iterations, tol)
+
+
+def _checked_problem(A: ArrayLike, H: ArrayLike, h: ArrayLike, max_iterations: int,
+                     tol: float) -> tuple[NDArray, NDArray, NDArray, NDArray]:
+    """The checked ``A, H, h`` of :func:`maximal_admissible_set` and its nonzero rows."""
     A = _matrix("A", A, _NAME, 2)
     H = _matrix("H", H, _NAME, 2)
     h = _matrix("h", h, _NAME, 1)
@@ -354,8 +361,14 @@ def maximal_admissible_set(
     if index.size == 0:
         raise ValueError(f"{_NAME}: every row of H is zero: there is no constraint")
     _check_stable_observable(A, H[index])
-    # Scale each row to c x <= 1: tol is then relative to the bound.
-    F0 = H[index] / h[index, None]
+    return A, H, h, index
+
+
+def _gilbert_tan(A: NDArray, F0: NDArray, index: NDArray, max_iterations: int,
+                 tol: float) -> AdmissibleSet:
+    """Gilbert & Tan's iteration on the scaled rows ``F0 x <= 1`` (``index``: their rows
+    of ``H``), then :func:`_finish`."""
+    n = A.shape[0]
     rows = [F0]
     origin = [np.column_stack([index, np.zeros(index.size, dtype=int)])]
     cand = F0
@@ -657,22 +670,8 @@ def project_2d(
 
 # ---------------------------------------------------------------------- the MPC's set
 def _bound(name: str, value: ArrayLike | None, size: int, default: float) -> NDArray:
-    func = "lqr_terminal_set"
-    if value is None:
-        return np.full(size, default)
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise TypeError(f"{func}: {name} must be a number or an array of {size} numbers,"
-                        f" got {_short(value)}") from exc
-    try:
-        arr = np.broadcast_to(arr, (size,)).copy()
-    except ValueError as exc:
-        raise ValueError(f"{func}: {name} must be a number or an array of {size} numbers"
-                         f" (one per channel), got shape {arr.shape}") from exc
-    if np.any(np.isnan(arr)):
-        raise ValueError(f"{func}: {name} has NaN entries; use inf for no limit")
-    return arr
+    """A limit per channel (None: ``default``; inf: no limit), by the validation policy."""
+    return per_channel(value, size, name, _LQR, default=default, allow_inf=True)
 
 
 def lqr_terminal_set(
@@ -765,7 +764,19 @@ def lqr_terminal_set(
     :math:`|u_s| \\le s`, is admissible for every such target; computing it again when
     the target changes gives the exact set. ``du_max`` does not depend on the target.
     """
-    func = "lqr_terminal_set"
+    A, B, K = _lqr_matrices(A_xi, B_xi, K)
+    blocks = _input_blocks(K, du_max, u_min, u_max)
+    if y_min is not None or y_max is not None:
+        blocks.append(_output_block(C, y_min, y_max, *B.shape))
+    H, h = _stack_rows(blocks)
+    return maximal_admissible_set(A - B @ K, H, h, max_iterations=max_iterations, tol=tol)
+
+
+
+def _lqr_matrices(A_xi: ArrayLike, B_xi: ArrayLike,
+                  K: ArrayLike) -> tuple[NDArray, NDArray, NDArray]:
+    """The checked ``A_xi``, ``B_xi`` and ``K`` of :func:`lqr_terminal_set`."""
+    func = _LQR
     A = _matrix("A_xi", A_xi, func, 2)
     B = _matrix("B_xi", B_xi, func, 2)
     K = _matrix("K", K, func, 2)
@@ -778,13 +789,20 @@ def lqr_terminal_set(
                          f" got {B.shape}")
     if K.shape != (nu, n):
         raise ValueError(f"{func}: K must have shape ({nu}, {n}) (du = -K xi), got {K.shape}")
+    return A, B, K
+
+
+def _input_blocks(K: NDArray, du_max: ArrayLike | None, u_min: ArrayLike | None,
+                  u_max: ArrayLike | None) -> list[tuple[NDArray, NDArray, NDArray]]:
+    """The (rows, lower, upper) blocks of ``du = -K xi``, ``u(k) = (E - K) xi`` and
+    ``u(k-1) = E xi``."""
+    func = _LQR
+    nu, n = K.shape
     E = np.hstack([np.zeros((nu, n - nu)), np.eye(nu)])
-    blocks: list[tuple[NDArray, NDArray, NDArray]] = []  # (rows, lower, upper)
     dmax = _bound("du_max", du_max, nu, np.inf)
     if np.any(dmax <= 0):
         raise ValueError(f"{func}: du_max must be > 0 (the origin needs room to move), got"
                          f" {dmax.tolist()}")
-    blocks.append((-K, -dmax, dmax))
     lo = _bound("u_min", u_min, nu, -np.inf)
     hi = _bound("u_max", u_max, nu, np.inf)
     if np.any(lo >= 0) or np.any(hi <= 0):
@@ -793,21 +811,31 @@ def lqr_terminal_set(
             f" {lo.tolist()}, u_max = {hi.tolist()}: the steady-state input must lie strictly"
             " inside the limits (subtract u_s from the absolute limits)"
         )
-    blocks += [(E - K, lo, hi), (E, lo, hi)]
-    if y_min is not None or y_max is not None:
-        if C is None:
-            raise ValueError(f"{func}: y_min/y_max need the output matrix C")
-        Cm = _matrix("C", C, func, 2)
-        if Cm.shape[1] == n - nu:
-            Cm = np.hstack([Cm, np.zeros((Cm.shape[0], nu))])
-        if Cm.shape[1] != n:
-            raise ValueError(f"{func}: C must have {n} or {n - nu} columns, got {Cm.shape}")
-        ylo = _bound("y_min", y_min, Cm.shape[0], -np.inf)
-        yhi = _bound("y_max", y_max, Cm.shape[0], np.inf)
-        if np.any(ylo >= 0) or np.any(yhi <= 0):
-            raise ValueError(f"{func}: need y_min < 0 < y_max in deviation coordinates, got"
-                             f" {ylo.tolist()} and {yhi.tolist()}")
-        blocks.append((Cm, ylo, yhi))
+    return [(-K, -dmax, dmax), (E - K, lo, hi), (E, lo, hi)]
+
+
+def _output_block(C: ArrayLike | None, y_min: ArrayLike | None, y_max: ArrayLike | None,
+                  n: int, nu: int) -> tuple[NDArray, NDArray, NDArray]:
+    """The (rows, lower, upper) block of the outputs ``y = C xi``."""
+    func = _LQR
+    if C is None:
+        raise ValueError(f"{func}: y_min/y_max need the output matrix C")
+    Cm = _matrix("C", C, func, 2)
+    if Cm.shape[1] == n - nu:
+        Cm = np.hstack([Cm, np.zeros((Cm.shape[0], nu))])
+    if Cm.shape[1] != n:
+        raise ValueError(f"{func}: C must have {n} or {n - nu} columns, got {Cm.shape}")
+    ylo = _bound("y_min", y_min, Cm.shape[0], -np.inf)
+    yhi = _bound("y_max", y_max, Cm.shape[0], np.inf)
+    if np.any(ylo >= 0) or np.any(yhi <= 0):
+        raise ValueError(f"{func}: need y_min < 0 < y_max in deviation coordinates, got"
+                         f" {ylo.tolist()} and {yhi.tolist()}")
+    return Cm, ylo, yhi
+
+
+def _stack_rows(blocks: list[tuple[NDArray, NDArray, NDArray]]) -> tuple[NDArray, NDArray]:
+    """``H x <= h`` from the blocks: each block's upper rows, then its lower rows (finite
+    limits only)."""
     H_rows, h_rows = [], []
     for rows, lower, upper in blocks:
         up, down = np.isfinite(upper), np.isfinite(lower)
@@ -816,7 +844,6 @@ def lqr_terminal_set(
     H = np.vstack(H_rows)
     h = np.concatenate(h_rows)
     if H.shape[0] == 0:
-        raise ValueError(f"{func}: no finite limit given (du_max, u_min, u_max, y_min,"
+        raise ValueError(f"{_LQR}: no finite limit given (du_max, u_min, u_max, y_min,"
                          " y_max): there is nothing to be admissible for")
-    Acl = A - B @ K
-    return maximal_admissible_set(Acl, H, h, max_iterations=max_iterations, tol=tol)
+    return H, h
