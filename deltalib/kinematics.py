@@ -135,13 +135,13 @@ def _where(single: bool, index: int) -> str:
     return "" if single else f"point {index}: "
 
 
-def elbow_positions(robot: DeltaRobot, theta: ArrayLike) -> NDArray[np.float64]:
+def elbow_positions(robot: DeltaRobot | str, theta: ArrayLike) -> NDArray[np.float64]:
     """Positions of the three elbows.
 
     Parameters
     ----------
-    robot : DeltaRobot
-        The robot.
+    robot : DeltaRobot or str
+        The robot, or the name of a preset (:meth:`DeltaRobot.preset`).
     theta : array_like, shape (3,) or (n, 3)
         Joint angles in rad.
 
@@ -151,6 +151,7 @@ def elbow_positions(robot: DeltaRobot, theta: ArrayLike) -> NDArray[np.float64]:
         ``E[..., i, :]`` is the elbow of arm ``i``:
         ``R u_i + L (cos theta_i u_i - sin theta_i e_z)``, in m.
     """
+    robot = DeltaRobot.preset(robot)  # a preset name stands for its robot
     th, single = _as_points(theta, "theta")
     u = robot.arm_directions  # (3, 3)
     c = np.cos(th)[:, :, None]
@@ -159,13 +160,13 @@ def elbow_positions(robot: DeltaRobot, theta: ArrayLike) -> NDArray[np.float64]:
     return _unbatch(elbows, single)
 
 
-def platform_joints(robot: DeltaRobot, p: ArrayLike) -> NDArray[np.float64]:
+def platform_joints(robot: DeltaRobot | str, p: ArrayLike) -> NDArray[np.float64]:
     """Positions of the three platform joints ``p + r u_i``.
 
     Parameters
     ----------
-    robot : DeltaRobot
-        The robot.
+    robot : DeltaRobot or str
+        The robot, or the name of a preset (:meth:`DeltaRobot.preset`).
     p : array_like, shape (3,) or (n, 3)
         Platform centre in m.
 
@@ -174,6 +175,7 @@ def platform_joints(robot: DeltaRobot, p: ArrayLike) -> NDArray[np.float64]:
     ndarray, shape (3, 3) or (n, 3, 3)
         One row per arm, in m.
     """
+    robot = DeltaRobot.preset(robot)  # a preset name stands for its robot
     pts, single = _as_points(p, "p")
     joints = pts[:, None, :] + robot.platform_radius * robot.arm_directions[None]
     return _unbatch(joints, single)
@@ -253,7 +255,7 @@ def ik_unchecked(
     return theta, d_near, d_far
 
 
-def ik(robot: DeltaRobot, p: ArrayLike, *, check_limits: bool = True) -> NDArray[np.float64]:
+def ik(robot: DeltaRobot | str, p: ArrayLike, *, check_limits: bool = True) -> NDArray[np.float64]:
     """Inverse kinematics: joint angles that put the platform centre at ``p``.
 
     Solves each arm's closure equation in the arm's own vertical plane (the
@@ -263,8 +265,8 @@ def ik(robot: DeltaRobot, p: ArrayLike, *, check_limits: bool = True) -> NDArray
 
     Parameters
     ----------
-    robot : DeltaRobot
-        The robot.
+    robot : DeltaRobot or str
+        The robot, or the name of a preset (:meth:`DeltaRobot.preset`).
     p : array_like, shape (3,) or (n, 3)
         Platform centre in m; must be below the base (``z < 0``).
     check_limits : bool, default True
@@ -292,6 +294,7 @@ def ik(robot: DeltaRobot, p: ArrayLike, *, check_limits: bool = True) -> NDArray
     >>> np.allclose(fk(robot, theta), [0.0, 0.0, -0.45])
     True
     """
+    robot = DeltaRobot.preset(robot)  # a preset name stands for its robot
     pts, single = _as_points(p, "p")
     above = np.nonzero(pts[:, 2] >= 0)[0]
     if above.size:
@@ -331,9 +334,16 @@ def ik(robot: DeltaRobot, p: ArrayLike, *, check_limits: bool = True) -> NDArray
     return _unbatch(theta, single)
 
 
+#: The tolerance (rad) on the joint limits, the same for :func:`ik` and :func:`reachable`.
+LIMIT_TOL = 1e-12
+#: Below this normalised ``|det J_x| / l^3`` a pose counts as a parallel (type II)
+#: singularity: J's entries would be of order 1 / PARALLEL_TOL and meaningless.
+PARALLEL_TOL = 1e-10
+
+
 def _check_limits(robot: DeltaRobot, theta: NDArray[np.float64], single: bool) -> None:
     lo, hi = robot.theta_min, robot.theta_max
-    tol = 1e-12
+    tol = LIMIT_TOL
     bad = (theta < lo - tol) | (theta > hi + tol)
     if np.any(bad):
         k, i = (int(v) for v in np.argwhere(bad)[0])
@@ -426,7 +436,9 @@ def fk_unchecked(
     return p_low, p_high, excess, np.nan_to_num(sin2)
 
 
-def fk(robot: DeltaRobot, theta: ArrayLike, *, check_limits: bool = False) -> NDArray[np.float64]:
+def fk(
+    robot: DeltaRobot | str, theta: ArrayLike, *, check_limits: bool = False
+) -> NDArray[np.float64]:
     """Forward kinematics: the platform centre for given joint angles.
 
     The platform centre is at distance ``l`` from each elbow shifted inward by
@@ -437,8 +449,8 @@ def fk(robot: DeltaRobot, theta: ArrayLike, *, check_limits: bool = False) -> ND
 
     Parameters
     ----------
-    robot : DeltaRobot
-        The robot.
+    robot : DeltaRobot or str
+        The robot, or the name of a preset (:meth:`DeltaRobot.preset`).
     theta : array_like, shape (3,) or (n, 3)
         Joint angles in rad.
     check_limits : bool, default False
@@ -461,6 +473,7 @@ def fk(robot: DeltaRobot, theta: ArrayLike, *, check_limits: bool = False) -> ND
     --------
     fk_both : both intersections.
     """
+    robot = DeltaRobot.preset(robot)  # a preset name stands for its robot
     p = _lean_fk(robot, theta, check_limits)  # one pose: by hand (see _one_pose)
     if p is not None:
         return p
@@ -514,13 +527,15 @@ def _farthest_arm(robot: DeltaRobot, th: NDArray[np.float64]) -> int:
     return int(np.argmax(np.linalg.norm(c - centroid, axis=1))) + 1
 
 
-def fk_both(robot: DeltaRobot, theta: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+def fk_both(
+    robot: DeltaRobot | str, theta: ArrayLike
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Both solutions of the three-sphere intersection.
 
     Parameters
     ----------
-    robot : DeltaRobot
-        The robot.
+    robot : DeltaRobot or str
+        The robot, or the name of a preset (:meth:`DeltaRobot.preset`).
     theta : array_like, shape (3,) or (n, 3)
         Joint angles in rad.
 
@@ -535,6 +550,7 @@ def fk_both(robot: DeltaRobot, theta: ArrayLike) -> tuple[NDArray[np.float64], N
     UnreachableError
         If the spheres do not intersect.
     """
+    robot = DeltaRobot.preset(robot)  # a preset name stands for its robot
     th, single = _as_points(theta, "theta")
     p_low, p_high, excess, sin2 = fk_unchecked(robot, th)
     _raise_if_no_intersection(robot, th, excess, sin2, single)
@@ -575,7 +591,7 @@ def jacobian_parts(
     return jx, jq
 
 
-def jacobian(robot: DeltaRobot, theta: ArrayLike) -> NDArray[np.float64]:
+def jacobian(robot: DeltaRobot | str, theta: ArrayLike) -> NDArray[np.float64]:
     """Velocity Jacobian ``J`` with ``p_dot = J @ theta_dot``.
 
     Differentiating each closure equation ``|s_i|^2 = l^2`` with ``s_i`` the forearm
@@ -584,8 +600,8 @@ def jacobian(robot: DeltaRobot, theta: ArrayLike) -> NDArray[np.float64]:
 
     Parameters
     ----------
-    robot : DeltaRobot
-        The robot.
+    robot : DeltaRobot or str
+        The robot, or the name of a preset (:meth:`DeltaRobot.preset`).
     theta : array_like, shape (3,) or (n, 3)
         Joint angles in rad.
 
@@ -600,6 +616,7 @@ def jacobian(robot: DeltaRobot, theta: ArrayLike) -> NDArray[np.float64]:
         If ``fk`` has no solution at ``theta``, or at a parallel (type II)
         singularity, where ``J_x`` is singular.
     """
+    robot = DeltaRobot.preset(robot)  # a preset name stands for its robot
     jac = _lean_jacobian(robot, theta)  # one pose: by hand (see _one_pose)
     if jac is not None:
         return jac
@@ -611,10 +628,13 @@ def _jacobian_at(robot: DeltaRobot, th: NDArray[np.float64], pts: NDArray[np.flo
                  single: bool = False) -> NDArray[np.float64]:
     """``J`` (n, 3, 3) at joint angles ``th`` whose platform positions ``pts`` are known."""
     jx, jq = jacobian_parts(robot, th, pts)
+    measure = np.abs(np.linalg.det(jx / robot.forearm))
     try:
+        if np.any(measure < PARALLEL_TOL):
+            raise np.linalg.LinAlgError
         jac = np.linalg.solve(jx, np.einsum("ij,ni->nij", np.eye(3), jq))
     except np.linalg.LinAlgError:
-        k = int(np.argmin(np.abs(np.linalg.det(jx))))
+        k = int(np.argmin(measure))
         raise UnreachableError(
             f"{_where(single, k)}theta = {_fmt(np.degrees(th[k]), 2)} deg is a parallel "
             "(type II) singularity: the three forearms are parallel to one plane, so the "
@@ -792,13 +812,15 @@ def _lean_jacobian(robot: DeltaRobot, theta: Any) -> NDArray[np.float64] | None:
     return np.array([[j1[0], j2[0], j3[0]], [j1[1], j2[1], j3[1]], [j1[2], j2[2], j3[2]]])
 
 
-def singularity_measures(robot: DeltaRobot, theta: ArrayLike) -> dict[str, NDArray[np.float64]]:
+def singularity_measures(
+    robot: DeltaRobot | str, theta: ArrayLike
+) -> dict[str, NDArray[np.float64]]:
     """How close a pose is to a singularity.
 
     Parameters
     ----------
-    robot : DeltaRobot
-        The robot.
+    robot : DeltaRobot or str
+        The robot, or the name of a preset (:meth:`DeltaRobot.preset`).
     theta : array_like, shape (3,) or (n, 3)
         Joint angles in rad.
 
@@ -811,6 +833,7 @@ def singularity_measures(robot: DeltaRobot, theta: ArrayLike) -> dict[str, NDArr
         II, singularity); ``"condition"``: the condition number of ``J`` (inf at
         either). Each a float or an array of shape (n,).
     """
+    robot = DeltaRobot.preset(robot)  # a preset name stands for its robot
     th, single = _as_points(theta, "theta")
     pts = np.atleast_2d(fk(robot, th))
     jx, jq = jacobian_parts(robot, th, pts)
@@ -818,7 +841,8 @@ def singularity_measures(robot: DeltaRobot, theta: ArrayLike) -> dict[str, NDArr
     parallel = np.abs(np.linalg.det(jx / robot.forearm))
     with np.errstate(all="ignore"):
         cond = np.full(len(th), np.inf)
-        regular = np.abs(np.linalg.det(jx)) > 0
+        # at a serial or parallel singularity J is singular: the condition is infinite
+        regular = (parallel >= PARALLEL_TOL) & (serial >= PARALLEL_TOL)
         if np.any(regular):
             jac = np.linalg.solve(jx[regular],
                                   np.einsum("ij,ni->nij", np.eye(3), jq[regular]))
@@ -829,13 +853,15 @@ def singularity_measures(robot: DeltaRobot, theta: ArrayLike) -> dict[str, NDArr
     return out
 
 
-def reachable(robot: DeltaRobot, p: ArrayLike, *, check_limits: bool = True) -> NDArray[np.bool_]:
+def reachable(
+    robot: DeltaRobot | str, p: ArrayLike, *, check_limits: bool = True
+) -> NDArray[np.bool_]:
     """Which platform positions the robot can reach (never raises for reach).
 
     Parameters
     ----------
-    robot : DeltaRobot
-        The robot.
+    robot : DeltaRobot or str
+        The robot, or the name of a preset (:meth:`DeltaRobot.preset`).
     p : array_like, shape (3,) or (n, 3)
         Platform centres in m.
     check_limits : bool, default True
@@ -844,19 +870,22 @@ def reachable(robot: DeltaRobot, p: ArrayLike, *, check_limits: bool = True) -> 
     Returns
     -------
     bool or ndarray of bool, shape (n,)
-        True where :func:`ik` would succeed.
+        True where :func:`ik` would succeed (the same tolerance on the joint limits,
+        :data:`LIMIT_TOL`).
     """
+    robot = DeltaRobot.preset(robot)  # a preset name stands for its robot
     pts, single = _as_points(p, "p")
     theta, d_near, d_far = ik_unchecked(robot, pts)
     ok = np.all((d_near <= robot.forearm) & (d_far >= robot.forearm), axis=1)
     ok &= pts[:, 2] < 0
     if check_limits:
-        ok &= np.all((theta >= robot.theta_min) & (theta <= robot.theta_max), axis=1)
+        ok &= np.all((theta >= robot.theta_min - LIMIT_TOL)
+                     & (theta <= robot.theta_max + LIMIT_TOL), axis=1)
     return ok[0] if single else ok
 
 
 def sample_workspace(
-    robot: DeltaRobot, n: int = 2000, *, seed: int | None = 0
+    robot: DeltaRobot | str, n: int = 2000, *, seed: int | None = 0
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Random reachable poses, sampled uniformly in joint space.
 
@@ -868,8 +897,8 @@ def sample_workspace(
 
     Parameters
     ----------
-    robot : DeltaRobot
-        The robot.
+    robot : DeltaRobot or str
+        The robot, or the name of a preset (:meth:`DeltaRobot.preset`).
     n : int, default 2000
         Number of poses to return.
     seed : int or None, default 0
@@ -882,6 +911,7 @@ def sample_workspace(
     theta : ndarray, shape (n, 3)
         Joint angles in rad (``ik(robot, p)`` gives them back).
     """
+    robot = DeltaRobot.preset(robot)  # a preset name stands for its robot
     if int(n) != n or n < 1:
         raise ValueError(f"n must be a positive integer, got {n!r}")
     n = int(n)

@@ -158,6 +158,14 @@ class DeltaRobot:
             _nonnegative(name, getattr(self, name))
         if self.upper_arm_inertia is not None:
             _nonnegative("upper_arm_inertia", self.upper_arm_inertia)
+        moving = (self.upper_arm_mass, self.motor_inertia, self.elbow_mass, self.forearm_mass,
+                  self.platform_mass, self.payload, self.upper_arm_inertia or 0.0)
+        if not any(value > 0 for value in moving):
+            raise ValueError(
+                "DeltaRobot: every mass and inertia is zero, so the robot has no dynamics"
+                " (its mass matrix is zero); give at least one positive mass, e.g."
+                " platform_mass=0.3"
+            )
         for name in ("upper_arm_com", "forearm_mass_split"):
             value = getattr(self, name)
             _nonnegative(name, value)
@@ -241,13 +249,14 @@ class DeltaRobot:
         )
 
     @classmethod
-    def preset(cls, name: str) -> DeltaRobot:
+    def preset(cls, name: str | DeltaRobot) -> DeltaRobot:
         """Build a named preset.
 
         Parameters
         ----------
-        name : str
-            One of :attr:`PRESETS` (``"book_default"``, ``"abb_irb360"``).
+        name : str or DeltaRobot
+            One of :attr:`PRESETS` (``"book_default"``, ``"abb_irb360"``); a robot is
+            returned as it is, so that every function can take either.
 
         Returns
         -------
@@ -256,9 +265,18 @@ class DeltaRobot:
 
         Raises
         ------
+        TypeError
+            If ``name`` is neither a string nor a robot.
         ValueError
             If the name is unknown; the message lists the known names.
         """
+        if isinstance(name, DeltaRobot):
+            return name
+        if not isinstance(name, str):
+            raise TypeError(
+                f"DeltaRobot.preset: name must be a preset name ({', '.join(cls.PRESETS)})"
+                f" or a DeltaRobot, got {name!r} ({type(name).__name__})"
+            )
         key = name.strip().lower().replace("-", "_").replace(" ", "_")
         if key not in cls.PRESETS:
             raise ValueError(

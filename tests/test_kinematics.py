@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 import deltalib as dl
 from deltalib import DeltaRobot, UnreachableError
-from deltalib.kinematics import fk, fk_both, ik, jacobian
+from deltalib.kinematics import fk, fk_both, ik, jacobian, reachable, singularity_measures
 
 ROBOTS = {name: DeltaRobot.preset(name) for name in DeltaRobot.PRESETS}
 SAMPLES = {name: dl.sample_workspace(r, 3000, seed=1) for name, r in ROBOTS.items()}
@@ -323,3 +323,65 @@ def test_one_triple_checks_take_the_cheap_path_and_keep_their_messages():
         assert _one_pose(np.array(bad)) is None
         with pytest.raises(ValueError, match="theta must be finite"):
             _as_point(bad, "theta")
+
+
+# ------------------------------------------------------------- bad input, careless users
+def test_a_preset_name_stands_for_its_robot():
+    robot = DeltaRobot.preset("book_default")
+    p = np.array([0.02, -0.01, -0.45])
+    np.testing.assert_array_equal(ik("book_default", p), ik(robot, p))
+    theta = dl.sample_workspace("abb_irb360", 3)[1]
+    np.testing.assert_array_equal(fk("abb_irb360", theta),
+                                  fk(DeltaRobot.preset("abb_irb360"), theta))
+    with pytest.raises(TypeError, match="preset name"):
+        ik(None, p)
+
+
+def test_reachable_agrees_with_ik_at_the_joint_limits():
+    robot = DeltaRobot.preset("book_default")
+    theta = np.array([robot.theta_max, 0.3, 0.2])
+    p = fk(robot, theta)
+    ok = bool(reachable(robot, p))
+    try:
+        ik(robot, p)
+        raised = False
+    except UnreachableError:
+        raised = True
+    assert ok == (not raised)
+
+
+def _parallel_singular_pose(robot):
+    """A symmetric pose where the three forearms lie in one plane (type II)."""
+    from scipy.optimize import minimize_scalar
+
+    from deltalib import kinematics as kin
+
+    def measure(t):
+        th = np.array([[t, t, t]])
+        jx, _ = kin.jacobian_parts(robot, th, kin.fk_unchecked(robot, th)[0])
+        return abs(np.linalg.det(jx[0] / robot.forearm))
+
+    t = minimize_scalar(measure, bounds=(1.9, 2.1), method="bounded",
+                        options={"xatol": 1e-14}).x
+    return np.array([t, t, t])
+
+
+def test_a_parallel_singularity_is_an_error_not_huge_numbers():
+    from deltalib import forward_dynamics, mass_matrix
+
+    robot = DeltaRobot()
+    theta = _parallel_singular_pose(robot)
+    for func in (lambda: jacobian(robot, theta), lambda: mass_matrix(robot, theta),
+                 lambda: forward_dynamics(robot, theta, np.zeros(3), np.zeros(3))):
+        with pytest.raises(UnreachableError, match="parallel .type II. singularity"):
+            func()
+    assert singularity_measures(robot, theta)["condition"] == np.inf
+
+
+def test_stretched_arms_have_an_infinite_condition_number():
+    robot = DeltaRobot()
+    R, r, L, l = robot.base_radius, robot.platform_radius, robot.upper_arm, robot.forearm
+    t = np.arccos((r - R) / (L + l))  # upper arm and forearm in line, platform on axis
+    m = singularity_measures(robot, np.array([t, t, t]))
+    assert m["serial"] == pytest.approx(0.0, abs=1e-9)
+    assert m["condition"] == np.inf
