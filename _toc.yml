@@ -35,6 +35,7 @@ parts:
   - caption: Controller theory
     numbered: true
     chapters:
+      - file: book/16_mpc_as_linear_controller
       - file: book/18_estimator
   - caption: Appendices
     chapters:

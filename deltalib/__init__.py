@@ -29,12 +29,20 @@ from .kinematics import (
 )
 from .linear import OperatingPoint, holding_torque, linearize, operating_point
 from .mpc import (
+    DiskMargin,
     KalmanFilter,
     LinearMPC,
     MPCSolution,
     MPCSolverError,
     pbh_unobservable_modes,
     prediction_matrices,
+)
+from .mpc.robustness import (
+    LoopMargins,
+    disk_margin,
+    loop_at_a_time,
+    loop_margins,
+    with_input_delay,
 )
 from .mpc.terminal_set import (
     AdmissibleSet,
@@ -57,14 +65,17 @@ __all__ = [
     "AZIMUTHS_DEG",
     "AdmissibleSet",
     "DeltaRobot",
+    "DiskMargin",
     "KalmanFilter",
     "LinearMPC",
+    "LoopMargins",
     "MPCSolution",
     "MPCSolverError",
     "OperatingPoint",
     "SimulationResult",
     "UnreachableError",
     "coriolis",
+    "disk_margin",
     "elbow_positions",
     "fk",
     "fk_both",
@@ -76,6 +87,8 @@ __all__ = [
     "jacobian",
     "kinetic_energy",
     "linearize",
+    "loop_at_a_time",
+    "loop_margins",
     "lqr_terminal_set",
     "mass_matrix",
     "maximal_admissible_set",
@@ -92,4 +105,5 @@ __all__ = [
     "simulate",
     "slice_2d",
     "singularity_measures",
+    "with_input_delay",
 ]

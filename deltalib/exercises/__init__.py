@@ -20,4 +20,6 @@ from .ch12_constraints import *  # noqa: F403
 from .ch13_nonlinear import *  # noqa: F403
 from .ch14_tracking import *  # noqa: F403
 from .ch15_realtime import *  # noqa: F403
+from .ch16_linear_mpc import *  # noqa: F403
+from .ch17_stability import *  # noqa: F403
 from .ch18_estimator import *  # noqa: F403

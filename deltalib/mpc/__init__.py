@@ -11,6 +11,8 @@ The modules, in the order chapters 10-12 and 16-18 teach them:
 * :mod:`~deltalib.mpc.controller`: :class:`LinearMPC`, composing them;
 * :mod:`~deltalib.mpc.linear_controller`: the MPC without active limits as a
   :class:`control.StateSpace`, and the loops it closes;
+* :mod:`~deltalib.mpc.robustness`: loop-at-a-time loops, disk margins and input
+  delays of that linear loop;
 * :mod:`~deltalib.mpc.terminal_set`: maximal admissible sets (terminal constraints).
 """
 
@@ -25,6 +27,14 @@ from .formulation import (
     prediction_matrices,
 )
 from .linear_controller import closed_loop, input_loop, unconstrained_controller
+from .robustness import (
+    DiskMargin,
+    LoopMargins,
+    disk_margin,
+    loop_at_a_time,
+    loop_margins,
+    with_input_delay,
+)
 from .solution import MPCSolution, MPCSolverError
 from .terminal_set import (
     AdmissibleSet,
@@ -40,8 +50,10 @@ from .terminal_set import (
 __all__ = [
     "AdmissibleSet",
     "CondensedQP",
+    "DiskMargin",
     "KalmanFilter",
     "LinearMPC",
+    "LoopMargins",
     "MPCSolution",
     "MPCSolverError",
     "PredictionMatrices",
@@ -49,8 +61,11 @@ __all__ = [
     "chebyshev_center",
     "closed_loop",
     "condense",
+    "disk_margin",
     "input_loop",
     "lifted_prediction",
+    "loop_at_a_time",
+    "loop_margins",
     "lqr_terminal_set",
     "maximal_admissible_set",
     "pbh_unobservable_modes",
@@ -60,4 +75,5 @@ __all__ = [
     "remove_redundant_rows",
     "slice_2d",
     "unconstrained_controller",
+    "with_input_delay",
 ]
