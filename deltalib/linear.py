@@ -7,10 +7,10 @@ order,
 .. math::
 
     \\frac{d}{dt}\\begin{bmatrix}\\delta\\theta \\\\ \\delta\\dot\\theta\\end{bmatrix}
-    = \\begin{bmatrix} 0 & I \\\\ K & 0 \\end{bmatrix}
-      \\begin{bmatrix}\\delta\\theta \\\\ \\delta\\dot\\theta\\end{bmatrix}
-    + \\begin{bmatrix} 0 \\\\ M_0^{-1} \\end{bmatrix} \\delta\\tau, \\qquad
-    K = -M_0^{-1} \\frac{\\partial \\Gamma}{\\partial \\theta}(\\theta_0),
+    &= \\begin{bmatrix} 0 & I \\\\ K & 0 \\end{bmatrix}
+      \\begin{bmatrix}\\delta\\theta \\\\ \\delta\\dot\\theta\\end{bmatrix} \\\\
+    &\\quad + \\begin{bmatrix} 0 \\\\ M_0^{-1} \\end{bmatrix} \\delta\\tau, \\\\
+    K &= -M_0^{-1} \\frac{\\partial \\Gamma}{\\partial \\theta}(\\theta_0),
 
 with ``M_0 = M(theta0)``. The velocity terms ``P theta_dot`` are quadratic in
 ``theta_dot`` and vanish to first order at rest; the term ``dM^{-1}/dtheta (tau0 -
@@ -71,7 +71,14 @@ class OperatingPoint:
 def _theta(theta0: ArrayLike | OperatingPoint) -> NDArray[np.float64]:
     if isinstance(theta0, OperatingPoint):
         return np.asarray(theta0.theta, dtype=float)
-    return _as_point(theta0, "theta0", "3 joint angles in rad")
+    th = _as_point(theta0, "theta0", "3 joint angles in rad")
+    if np.any(np.abs(th) > np.pi):
+        raise ValueError(
+            f"theta0 = {np.asarray(theta0).tolist()} lies beyond +-180 deg as radians, far"
+            " outside the joint limits: joint angles are in rad; if these are degrees,"
+            " pass np.radians(...)"
+        )
+    return th
 
 
 def holding_torque(robot: DeltaRobot, theta0: ArrayLike) -> NDArray[np.float64]:
@@ -92,7 +99,7 @@ def holding_torque(robot: DeltaRobot, theta0: ArrayLike) -> NDArray[np.float64]:
     ndarray, shape (3,)
         ``tau0`` in N m.
     """
-    return gravity_torque(robot, _theta(theta0))
+    return gravity_torque(DeltaRobot.preset(robot), _theta(theta0))
 
 
 def operating_point(robot: DeltaRobot, *, theta: ArrayLike | None = None,
@@ -127,6 +134,7 @@ def operating_point(robot: DeltaRobot, *, theta: ArrayLike | None = None,
     >>> op.tau.shape
     (3,)
     """
+    robot = DeltaRobot.preset(robot)  # a preset name stands for its robot
     if (theta is None) == (p is None):
         raise ValueError("give the pose as joint angles theta=... (rad) or as a platform "
                          "position p=... (m), exactly one of them")
@@ -179,6 +187,7 @@ def linearize(robot: DeltaRobot, theta0: ArrayLike | OperatingPoint,
     ValueError
         Wrong shape, NaN, or an unreachable pose.
     """
+    robot = DeltaRobot.preset(robot)  # a preset name stands for its robot
     th = _theta(theta0)
     m0 = mass_matrix(robot, th)
     minv = np.linalg.inv(m0)

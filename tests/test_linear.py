@@ -155,3 +155,20 @@ def test_payload_needs_more_holding_torque():
 def test_bad_inputs(call, match):
     with pytest.raises(ValueError, match=match):
         call(DeltaRobot())
+
+
+def test_degrees_by_mistake_are_refused_with_a_hint():
+    from deltalib import DeltaRobot, linearize
+
+    with pytest.raises(ValueError, match="np.radians"):
+        linearize(DeltaRobot(), [30, 30, 30])
+
+
+def test_linearize_takes_a_preset_name():
+    import numpy as np
+
+    from deltalib import DeltaRobot, linearize
+
+    a = linearize("book_default", np.radians([20.0, 25.0, 30.0]))
+    b = linearize(DeltaRobot(), np.radians([20.0, 25.0, 30.0]))
+    np.testing.assert_array_equal(a.A, b.A)
