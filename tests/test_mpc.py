@@ -533,3 +533,13 @@ def test_terminal_constraint_needs_its_settings():
     with pytest.raises(ValueError, match="smaller terminal_margin"):
         controller(horizon=6, control_horizon=6, terminal_cost="dare", terminal_constraint=True,
                    terminal_margin=3.0)
+
+
+def test_a_badly_scaled_reference_is_named_as_such_not_as_rate_limits():
+    ctrl = controller(du_max=None, backend="cvxpy")
+    try:
+        ctrl.step(np.zeros(3), np.full(3, 1e6))
+    except MPCSolverError as exc:
+        assert "rate limits" not in str(exc) and "badly scaled" in str(exc)
+    fast = controller(du_max=None)
+    np.testing.assert_allclose(fast.step(np.zeros(3), np.full(3, 1e6)), 2.5)

@@ -94,6 +94,8 @@ class DAQPBackend:
     """
 
     name = "DAQP"
+    #: Set by the controller when the QP has a feasible point by construction.
+    always_feasible = False
 
     def __init__(self, qp: CondensedQP, options: dict | None = None):
         self.qp = qp
@@ -137,8 +139,8 @@ class DAQPBackend:
         if flag < 1:
             status = DAQP_STATUS.get(int(flag), f"exit flag {flag}")
             self.model = None
-            raise MPCSolverError(_failure_message("DAQP", status), solver="DAQP",
-                                 status=status)
+            raise MPCSolverError(_failure_message("DAQP", status, self.always_feasible),
+                                 solver="DAQP", status=status)
         return z, DAQP_STATUS.get(int(flag), f"exit flag {flag}")
 
     def solve(self, s: NDArray) -> tuple[NDArray, str]:
@@ -149,8 +151,15 @@ class DAQPBackend:
         return self.solve_bounds(self.qp.linear_term(s), lo, hi)
 
 
-def _failure_message(solver: str, status: str) -> str:
+def _failure_message(solver: str, status: str, always_feasible: bool = False) -> str:
     text = f"LinearMPC: {solver} returned status {status!r}"
+    if always_feasible:
+        return text + (
+            ": this QP always has a feasible point (no rate limit and no terminal"
+            " constraint, and the output limits are soft), so the solver lost accuracy,"
+            " most likely because the numbers are badly scaled: a reference or a state far"
+            " from the operating point (check the units, e.g. deg against rad)"
+        )
     if "infeasible" in status:
         text += (
             ": no input sequence within the hard limits (u_min, u_max, du_max) exists"
@@ -262,6 +271,9 @@ class CvxpyBackend:
         Extra options for the solver (checked against :data:`CVXPY_OPTIONS`).
     """
 
+    #: Set by the controller when the QP has a feasible point by construction.
+    always_feasible = False
+
     def __init__(self, qp: CondensedQP, limits: Any, solver: str = "CLARABEL",
                  options: dict | None = None):
         self.qp = qp
@@ -290,8 +302,8 @@ class CvxpyBackend:
                                  status="solver error") from exc
         status = d.problem.status
         if status != cp.OPTIMAL:
-            raise MPCSolverError(_failure_message(self.name, status), solver=self.name,
-                                 status=status)
+            raise MPCSolverError(_failure_message(self.name, status, self.always_feasible),
+                                 solver=self.name, status=status)
         z = np.asarray(d.z.value, dtype=float)
         if self.qp.soft:
             z = np.append(z, max(float(d.eps.value), 0.0))

@@ -536,6 +536,9 @@ class LinearMPC:
         else:
             self._solver = CvxpyBackend(self.qp, self._limits, self.cvxpy_solver, options)
             self._fast = None
+        # no rate limit and no terminal set: some input sequence always meets the limits
+        self._solver.always_feasible = bool(
+            not np.any(np.isfinite(self.du_max)) and self.qp.terminal_set is None)
         self._yshape = (ny,)
         self.reset()
 
