@@ -277,3 +277,23 @@ def test_sphere_intersections_lie_on_all_spheres():
     assert np.allclose(low, fk(robot, theta))
     assert _sphere_intersections(centres, 0.01) is None
     assert _sphere_intersections(np.zeros((3, 3)), 1.0) is None
+
+
+# ---------------------------------------------------------- a preset name as robot
+def test_checks_take_a_preset_name_like_the_robot(capsys):
+    robot = DeltaRobot.preset("abb_irb360")
+    assert check_ik_arm(ik_arm, "abb_irb360") is True
+    assert check_axis_bottom(_axis_bottom_reference(robot), "abb_irb360") is True
+    assert check_sphere_centres(sphere_centres, "abb_irb360") is True
+    assert check_fk(fk_elimination, "abb_irb360") is True
+    out = capsys.readouterr().out
+    assert out.count("Correct:") == 4 and "Not yet" not in out
+
+
+@pytest.mark.parametrize("robot", [42, "no_such_robot", object()])
+def test_checks_say_not_yet_for_a_junk_robot(robot, capsys):
+    assert check_ik_arm(ik_arm, robot) is False
+    assert check_axis_bottom(0.5, robot) is False
+    assert check_sphere_centres(sphere_centres, robot) is False
+    assert check_fk(fk_elimination, robot) is False
+    assert capsys.readouterr().out.count("Not yet: robot") == 4

@@ -130,3 +130,23 @@ def test_platform_speed_rejects_wrong_answers(wrong, phrase, capsys):
     out = capsys.readouterr().out
     assert "Not yet:" in out and "Hint:" in out
     assert phrase in out
+
+
+# ----------------------------------------------------------------- a preset name as robot
+def test_checks_take_a_preset_name_like_the_robot(capsys):
+    robot = DeltaRobot.preset("abb_irb360")
+    theta = np.radians([10.0, 30.0, 50.0])
+    assert check_jacobian_fd(fd_central, "abb_irb360") is True
+    assert check_holding_torque(holding, "abb_irb360") is True
+    assert check_platform_speed(fastest(robot, theta, 3.0), "abb_irb360", theta, 3.0) is True
+    out = capsys.readouterr().out
+    assert out.count("Correct:") == 3 and "Not yet" not in out
+
+
+@pytest.mark.parametrize("robot", [42, "no_such_robot", object()])
+def test_checks_say_not_yet_for_a_junk_robot(robot, capsys):
+    theta = np.radians([10.0, 30.0, 50.0])
+    assert check_jacobian_fd(fd_central, robot) is False
+    assert check_holding_torque(holding, robot) is False
+    assert check_platform_speed(1.0, robot, theta, 3.0) is False
+    assert capsys.readouterr().out.count("Not yet: robot") == 3

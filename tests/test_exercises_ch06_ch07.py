@@ -142,7 +142,8 @@ def test_mass_rejects_wrong_answers(answer, words, capsys):
 
 def test_checks_reject_a_non_robot(capsys):
     for check in (check_gravity_torque, check_mass_matrix, check_state_matrix):
-        _rejected(check(ref_mass, "book_default"), capsys, "DeltaRobot")
+        _rejected(check(ref_mass, 42), capsys, "DeltaRobot")
+        _rejected(check(ref_mass, "book default robot"), capsys, "DeltaRobot", "preset")
 
 
 # ---------------------------------------------------------------- chapter 7

@@ -12,8 +12,7 @@ from deltalib.exercises import (
     check_output_disturbance_estimate,
     check_tuning,
 )
-from deltalib.paper import paper_model
-from deltalib.paper import DISTURBANCE
+from deltalib.paper import DISTURBANCE, paper_model
 
 
 # ------------------------------------------------------------------ limits checker

@@ -54,3 +54,88 @@ def test_check_never_raises_on_junk_and_says_not_yet(chapter, name, check, junk,
     assert check(*args) is False
     out = capsys.readouterr().out
     assert "Not yet" in out, f"{name} should say what is wrong, got {out!r}"
+
+
+#: The checks of chapters 1-15 that take a robot (chapters 16-18 have none today).
+ROBOT_CHECKS = [(c, n, f) for c, n, f in CHECKS
+                if "robot" in inspect.signature(f).parameters and int(c[2:4]) <= 15]
+
+
+def _call_with_robot(check, robot):
+    """The check with junk answers and the given robot (positionally or by name)."""
+    names = list(inspect.signature(check).parameters)
+    required = [p.name for p in _required(check)]
+    args = {name: _broken for name in required}
+    args["robot"] = robot
+    kwargs = {n: args[n] for n in names if n in args}
+    return check(**kwargs)
+
+
+@pytest.mark.parametrize("robot", [42, "no_such_robot", [1, 2, 3]],
+                         ids=["number", "unknown-name", "list"])
+@pytest.mark.parametrize("chapter, name, check", ROBOT_CHECKS,
+                         ids=[f"{c}.{n}" for c, n, _ in ROBOT_CHECKS])
+def test_every_check_resolves_its_robot_and_says_not_yet_for_junk(chapter, name, check, robot,
+                                                                  capsys):
+    assert _call_with_robot(check, robot) is False
+    out = capsys.readouterr().out
+    assert "Not yet: robot" in out, f"{name} should say the robot is wrong, got {out!r}"
+    assert "preset" in out
+
+
+@pytest.mark.parametrize("chapter, name, check", ROBOT_CHECKS,
+                         ids=[f"{c}.{n}" for c, n, _ in ROBOT_CHECKS])
+def test_every_check_takes_a_preset_name(chapter, name, check, capsys):
+    """A preset name is accepted as the robot: the (junk) answer is then what is wrong."""
+    assert _call_with_robot(check, "book_default") is False
+    out = capsys.readouterr().out
+    assert "Not yet" in out and "Not yet: robot" not in out, out
+
+
+def test_every_check_with_a_robot_goes_through_resolve_robot():
+    for mod in MODULES:
+        if int(mod.__name__.rsplit(".", 1)[1][2:4]) > 15:
+            continue
+        source = inspect.getsource(mod)
+        assert "DeltaRobot() if robot is None" not in source, mod.__name__
+        assert "isinstance(robot, DeltaRobot)" not in source, mod.__name__
+
+
+# ----------------------------------------------------------------- shared helpers
+def test_resolve_robot_accepts_presets_and_robots(capsys):
+    from deltalib import DeltaRobot
+    from deltalib.exercises._common import resolve_robot
+
+    robot = DeltaRobot.preset("abb_irb360")
+    assert resolve_robot(robot) is robot
+    assert resolve_robot("abb_irb360") == robot
+    assert resolve_robot(None) == DeltaRobot()
+    assert capsys.readouterr().out == ""
+    assert resolve_robot("irb") is None
+    assert "'book_default', 'abb_irb360'" in capsys.readouterr().out
+
+
+def test_close_is_relative_to_the_whole_answer():
+    import numpy as np
+
+    from deltalib.exercises._common import close
+
+    big = np.array([100.0, 1e-3])
+    assert close(big + [0.0, 5e-3], big, rtol=1e-4)  # 5e-3 <= 1e-4 * 100
+    assert not close(big + [0.0, 5e-2], big, rtol=1e-4)
+    assert close(1.0005, 1.0, rtol=1e-3) and not close(1.002, 1.0, rtol=1e-3)
+    assert close(0.0 + 1e-10, 0.0, atol=1e-9) and not close(1e-8, 0.0, atol=1e-9)
+    for bad in (None, "x", [1.0, 2.0], [np.nan], lambda: 1.0):
+        assert not close(bad, [1.0])
+
+
+def test_array_or_none_is_quiet(capsys):
+    import numpy as np
+
+    from deltalib.exercises._common import array_or_none
+
+    assert array_or_none([1, 2]).dtype == float
+    np.testing.assert_array_equal(array_or_none(3), 3.0)
+    for bad in (None, "abc", [[1], [1, 2]], len):
+        assert array_or_none(bad) is None
+    assert capsys.readouterr().out == ""

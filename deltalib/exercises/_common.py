@@ -15,7 +15,16 @@ import numpy as np
 
 from ..robot import DeltaRobot
 
-__all__ = ["as_array", "call_student", "compare", "fail", "resolve_robot", "succeed"]
+__all__ = [
+    "array_or_none",
+    "as_array",
+    "call_student",
+    "close",
+    "compare",
+    "fail",
+    "resolve_robot",
+    "succeed",
+]
 
 
 def succeed(message: str) -> bool:
@@ -89,19 +98,108 @@ def compare(got: Any, expected: Any, *, name: str, at: str = "", atol: float = 1
     return True
 
 
-def resolve_robot(robot: Any) -> Any:
-    """The robot a check uses: the given one, or the book's default robot for None.
+def resolve_robot(robot: Any, *, default: bool = True) -> DeltaRobot | None:
+    """The robot a check uses: a DeltaRobot, a preset's name, or None for the default.
 
-    Returns None (after printing what is wrong) if ``robot`` is not a DeltaRobot.
+    Every check that takes a ``robot`` argument resolves it here, so that
+    ``check_...(func, "book_default")`` works like ``check_...(func,
+    DeltaRobot.preset("book_default"))``.
+
+    Parameters
+    ----------
+    robot : DeltaRobot, str or None
+        The robot; a name of :attr:`DeltaRobot.PRESETS` (e.g. ``"book_default"``,
+        ``"abb_irb360"``); or None for the book's default robot.
+    default : bool, default True
+        Whether None means the default robot; with False (a check whose robot is a
+        required argument) None is an error like any other non-robot.
+
+    Returns
+    -------
+    DeltaRobot or None
+        None (after printing what is wrong and what to pass) for an unknown name or
+        anything else.
     """
-
-    if robot is None:
+    if robot is None and default:
         return DeltaRobot()
     if isinstance(robot, DeltaRobot):
         return robot
-    fail(f"robot should be a DeltaRobot, got {type(robot).__name__}",
+    presets = ", ".join(repr(name) for name in DeltaRobot.PRESETS)
+    if isinstance(robot, str):
+        try:
+            return DeltaRobot.preset(robot)
+        except ValueError:
+            fail(f"robot should be a DeltaRobot or a preset name, and {robot!r} is not a "
+                 f"preset; the presets are {presets}",
+                 "pass the robot of the notebook, e.g. robot=robot, or a preset name")
+            return None
+    fail(f"robot should be a DeltaRobot or a preset name ({presets}), got "
+         f"{type(robot).__name__} {robot!r:.60}",
          "pass the robot of the notebook, e.g. robot=robot, or leave it out")
     return None
+
+
+def array_or_none(value: Any) -> np.ndarray | None:
+    """A student's answer as a float array, or None if it is not numbers (quietly).
+
+    For diagnosing a wrong answer (is it the transpose? in degrees?) where a message
+    is not wanted; :func:`as_array` is the one that prints what is wrong.
+
+    Parameters
+    ----------
+    value : Any
+        The answer.
+
+    Returns
+    -------
+    ndarray or None
+        ``np.asarray(value, dtype=float)``, or None if that fails (None, a function,
+        text, ragged lists).
+    """
+    if value is None or callable(value):
+        return None
+    try:
+        return np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        return None
+
+
+def close(got: Any, expected: Any, *, rtol: float = 1e-7, atol: float = 0.0) -> bool:
+    r"""True if ``got`` is ``expected`` to within ``atol + rtol * max|expected|``.
+
+    The one tolerance rule of the checks: ``got`` must be numbers of the shape of
+    ``expected``, all finite, and every entry within
+
+    .. math:: |got_i - expected_i| \le atol + rtol \cdot \max_j |expected_j|
+
+    of the expected one. ``rtol`` is relative to the size of the *whole* answer (its
+    largest entry), not to each entry, so that a small entry of a matrix is judged on
+    the matrix's scale; ``atol`` is absolute, in the answer's units. For a scalar the
+    two are the usual relative and absolute tolerances.
+
+    Parameters
+    ----------
+    got : Any
+        The student's answer (anything: None or text give False).
+    expected : array_like
+        The reference.
+    rtol : float, default 1e-7
+        Tolerance relative to ``max |expected|``.
+    atol : float, default 0
+        Absolute tolerance.
+
+    Returns
+    -------
+    bool
+    """
+    g = array_or_none(got)
+    e = np.asarray(expected, dtype=float)
+    if g is None or g.shape != e.shape or not np.all(np.isfinite(g)):
+        return False
+    if e.size == 0:
+        return True
+    bound = atol + rtol * float(np.max(np.abs(e)))
+    return bool(np.max(np.abs(g - e)) <= bound)
 
 
 def as_array(value: Any, name: str, shape: tuple[int, ...], hint: str | None = None, *,

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from ._common import call_student, compare, fail, succeed
+from ._common import call_student, close, compare, fail, succeed
 
 __all__ = ["check_c_factor", "check_deg_to_rad", "check_irb360_radii"]
 
@@ -50,10 +50,6 @@ def _number(value: Any, name: str, unit: str, hint: str) -> float | None:
         fail(f"{name} is {x}, not a finite number", hint)
         return None
     return x
-
-
-def _close(x: float, target: float, rel: float = 1e-3) -> bool:
-    return abs(x - target) <= rel * abs(target)
 
 
 def check_deg_to_rad(func: Callable[[Any], Any]) -> bool:
@@ -133,28 +129,28 @@ def check_irb360_radii(base_radius: Any, platform_radius: Any) -> bool:
     s3 = math.sqrt(3.0)
     base_in, base_circ = SIDE_BASE * s3 / 6, SIDE_BASE * s3 / 3
     plat_in, plat_circ = SIDE_PLATFORM * s3 / 6, SIDE_PLATFORM * s3 / 3
-    ok_base = _close(rb, base_in)
-    ok_plat = _close(rp, plat_circ)
+    ok_base = close(rb, base_in, rtol=1e-3)
+    ok_plat = close(rp, plat_circ, rtol=1e-3)
     if ok_base and ok_plat:
         return succeed(
             f"base_radius = {1e3 * rb:.2f} mm (the inradius of the base triangle) and "
             f"platform_radius = {1e3 * rp:.2f} mm (the circumradius of the platform "
             "triangle), as in DeltaRobot.abb_irb360()."
         )
-    if _close(rb, plat_circ) and _close(rp, base_in):
+    if close(rb, plat_circ, rtol=1e-3) and close(rp, base_in, rtol=1e-3):
         return fail("the two values are swapped: base_radius should be the larger one",
                     "the base triangle has side 0.567 m, the platform triangle 0.076 m")
     for name, got in (("base_radius", rb), ("platform_radius", rp)):
         for target in (base_in, base_circ, plat_in, plat_circ):
-            if _close(got, 1e3 * target):
+            if close(got, 1e3 * target, rtol=1e-3):
                 return fail(f"{name} = {got:g} looks like millimetres",
                             "deltalib works in metres: divide by 1000")
     if not ok_base:
-        if _close(rb, base_circ):
+        if close(rb, base_circ, rtol=1e-3):
             why = "the circumradius (centre to a vertex) of the base triangle"
             hint = ("the motors sit at the midpoints of the base triangle's sides: you need "
                     "the distance from the centre to a side, the inradius s * sqrt(3) / 6")
-        elif _close(rb, SIDE_BASE / 2):
+        elif close(rb, SIDE_BASE / 2, rtol=1e-3):
             why = "half the side of the base triangle"
             hint = "the inradius of an equilateral triangle of side s is s * sqrt(3) / 6"
         else:
@@ -163,11 +159,11 @@ def check_irb360_radii(base_radius: Any, platform_radius: Any) -> bool:
                     "each side; the radius is the distance from the centre to a side")
         return fail(f"base_radius = {rb:.6g} m is {why} (expected about "
                     f"{base_in:.4f} m)", hint)
-    if _close(rp, plat_in):
+    if close(rp, plat_in, rtol=1e-3):
         why = "the inradius (centre to a side) of the platform triangle"
         hint = ("the forearms meet the platform at the triangle's vertices: you need the "
                 "distance from the centre to a vertex, the circumradius s * sqrt(3) / 3")
-    elif _close(rp, SIDE_PLATFORM / 2):
+    elif close(rp, SIDE_PLATFORM / 2, rtol=1e-3):
         why = "half the side of the platform triangle"
         hint = "the circumradius of an equilateral triangle of side s is s * sqrt(3) / 3"
     else:
@@ -204,7 +200,7 @@ def check_c_factor(factor: Any, x1_for_10deg: Any) -> bool:
     if f is None:
         return False
     if abs(f - _DEG) > 1e-4:
-        if _close(f, 1 / _DEG):
+        if close(f, 1 / _DEG, rtol=1e-3):
             return fail(f"factor = {f:.6g} is pi / 180, the inverse of the printed 57.2958",
                         "the factor turns radians into degrees: one radian is how many "
                         "degrees?")
@@ -217,10 +213,10 @@ def check_c_factor(factor: Any, x1_for_10deg: Any) -> bool:
         return False
     expected = 10.0 / _DEG
     if abs(x - expected) > 1e-6:
-        if _close(x, 10.0 * _DEG):
+        if close(x, 10.0 * _DEG, rtol=1e-3):
             return fail(f"x1_for_10deg = {x:.6g} is 10 times the factor",
                         "y2 = factor * x1, so x1 = y2 / factor: divide, do not multiply")
-        if _close(x, 10.0):
+        if close(x, 10.0, rtol=1e-3):
             return fail("x1_for_10deg = 10 is the output in degrees, not the state",
                         "the state x1 is in radians: x1 = 10 / factor")
         return fail(f"x1_for_10deg = {x:.6g} rad gives y2 = {_DEG * x:.4g} deg, not 10 deg",

@@ -18,7 +18,7 @@ import numpy as np
 
 from ..kinematics import elbow_positions, sample_workspace
 from ..robot import AZIMUTHS_DEG, DeltaRobot
-from ._common import call_student, compare, fail, succeed
+from ._common import array_or_none, call_student, close, compare, fail, succeed
 
 __all__ = ["check_base_joint", "check_elbow"]
 
@@ -28,14 +28,6 @@ def _robots() -> list[DeltaRobot]:
     odd = DeltaRobot().replace(base_radius=0.2, platform_radius=0.03, upper_arm=0.3,
                                name="modified robot")
     return [DeltaRobot.preset(name) for name in DeltaRobot.PRESETS] + [odd]
-
-
-def _as_float_array(value: Any) -> np.ndarray | None:
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        return None
-    return arr
 
 
 def _compare_mm(arr: np.ndarray | None, expected: np.ndarray, *, name: str, at: str,
@@ -49,15 +41,6 @@ def _compare_mm(arr: np.ndarray | None, expected: np.ndarray, *, name: str, at: 
                    atol=1e-6, rtol=1e-7, hint=hint)
 
 
-def _matches(got: np.ndarray | None, candidate: np.ndarray) -> bool:
-    return (
-        got is not None
-        and got.shape == candidate.shape
-        and bool(np.all(np.isfinite(got)))
-        and bool(np.allclose(got, candidate, atol=1e-9, rtol=1e-7))
-    )
-
-
 def _fmt(x: np.ndarray) -> str:
     return np.array2string(np.asarray(x), precision=4, suppress_small=True)
 
@@ -66,21 +49,21 @@ def _base_joint_diagnosis(robot: DeltaRobot, i: int, got: np.ndarray | None) -> 
     """A hint naming the likely mistake, or None."""
     a_deg = AZIMUTHS_DEG[i]
     R = robot.base_radius
-    if _matches(got, R * np.array([np.cos(a_deg), np.sin(a_deg), 0.0])):
+    if close(got, R * np.array([np.cos(a_deg), np.sin(a_deg), 0.0]), atol=1e-9):
         return ("you passed the azimuth in degrees to np.cos and np.sin, which expect "
                 "radians: use np.radians(AZIMUTHS_DEG[i])")
     for j in range(3):
-        if j != i and _matches(got, robot.base_joints[j]):
+        if j != i and close(got, robot.base_joints[j], atol=1e-9):
             return (f"this is the joint of arm index {j}: in code the arms are numbered "
                     "i = 0, 1, 2 (the text says 1, 2, 3), and AZIMUTHS_DEG[i] belongs to "
                     "arm i")
-    if _matches(got, robot.platform_radius * robot.arm_directions[i]):
+    if close(got, robot.platform_radius * robot.arm_directions[i], atol=1e-9):
         return "you used the platform radius; the actuated joints sit on the base circle"
-    if _matches(got, robot.arm_directions[i]):
+    if close(got, robot.arm_directions[i], atol=1e-9):
         return "this is the unit vector u_i; scale it by robot.base_radius"
     if got is not None and got.shape == (3,) and np.allclose(got[:2], robot.base_joints[i][:2]):
         return "the joints lie in the base plane z = 0"
-    if _matches(got, -robot.base_joints[i]):
+    if close(got, -robot.base_joints[i], atol=1e-9):
         return "the sign is flipped: u_i = (cos a_i, sin a_i, 0) points from the centre out"
     return None
 
@@ -115,7 +98,7 @@ def check_base_joint(func: Callable[[DeltaRobot, int], Any]) -> bool:
                 return fail(f"base_joint(robot, {i}) returned None {at}",
                             "end your function with return and the position, a NumPy "
                             "array of shape (3,)")
-            arr = _as_float_array(got)
+            arr = array_or_none(got)
             hint = _base_joint_diagnosis(robot, i, arr)
             if hint is None:
                 hint = ("u_i = (cos a_i, sin a_i, 0) with a_i = AZIMUTHS_DEG[i] in radians, "
@@ -140,22 +123,22 @@ def _elbow_diagnosis(robot: DeltaRobot, theta: np.ndarray, got: np.ndarray | Non
     L = robot.upper_arm
     ez = np.array([0.0, 0.0, 1.0])
     c, s = np.cos(theta)[:, None], np.sin(theta)[:, None]
-    if _matches(got, robot.base_joints + L * (c * u + s * ez)):
+    if close(got, robot.base_joints + L * (c * u + s * ez), atol=1e-9):
         return ("the elbows go up when theta grows; in the book a positive theta swings the "
                 "elbow DOWN: E_i = R u_i + L (cos theta_i u_i - sin theta_i e_z)")
-    if _matches(got, L * (c * u - s * ez)):
+    if close(got, L * (c * u - s * ez), atol=1e-9):
         return "you forgot the joint position R u_i (robot.base_joints[i]) at the start"
-    if _matches(got, robot.base_joints + robot.forearm * (c * u - s * ez)):
+    if close(got, robot.base_joints + robot.forearm * (c * u - s * ez), atol=1e-9):
         return "the upper arm is robot.upper_arm (L); robot.forearm (l) is the forearm"
-    if _matches(got, elbow_positions(robot, np.radians(theta))):
+    if close(got, elbow_positions(robot, np.radians(theta)), atol=1e-9):
         return "theta is already in radians: do not convert it with np.radians"
-    if _matches(got, elbow_positions(robot, theta).T):
+    if close(got, elbow_positions(robot, theta).T, atol=1e-9):
         return "the result is transposed: row i must be the elbow of arm i"
     for shift in (1, 2):
-        if _matches(got, np.roll(elbow_positions(robot, theta), shift, axis=0)):
+        if close(got, np.roll(elbow_positions(robot, theta), shift, axis=0), atol=1e-9):
             return ("the rows are in the wrong order: row i must be arm i (i = 0, 1, 2), "
                     "whose azimuth is AZIMUTHS_DEG[i]")
-    if _matches(got, robot.base_joints + L * (s * u - c * ez)):
+    if close(got, robot.base_joints + L * (s * u - c * ez), atol=1e-9):
         return ("sin and cos are swapped: theta = 0 is the upper arm horizontal, pointing "
                 "radially outward")
     return None
@@ -189,13 +172,13 @@ def check_elbow(func: Callable[[DeltaRobot, np.ndarray], Any]) -> bool:
                 return fail(f"elbows(robot, theta) returned None {at}",
                             "end your function with return and a (3, 3) array")
             expected = elbow_positions(robot, theta)
-            hint = _elbow_diagnosis(robot, theta, _as_float_array(got))
+            hint = _elbow_diagnosis(robot, theta, array_or_none(got))
             if hint is None:
                 hint = ("row i is R u_i + L (cos theta_i u_i - sin theta_i e_z), with "
                         "u_i = robot.arm_directions[i], R = robot.base_radius, "
                         "L = robot.upper_arm (the robot's attributes, not one robot's "
                         "numbers), theta in rad")
-            if not _compare_mm(_as_float_array(got), expected, name="elbows(robot, theta)",
+            if not _compare_mm(array_or_none(got), expected, name="elbows(robot, theta)",
                                at=at, got=got, hint=hint):
                 return False
     return succeed("your elbows agree with deltalib.kinematics.elbow_positions for every "

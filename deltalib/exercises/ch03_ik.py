@@ -25,7 +25,7 @@ import numpy as np
 
 from ..kinematics import fk, ik, reachable, sample_workspace
 from ..robot import DeltaRobot
-from ._common import call_student, fail, succeed
+from ._common import call_student, fail, resolve_robot, succeed
 
 __all__ = ["check_axis_bottom", "check_ik_arm"]
 
@@ -149,7 +149,7 @@ def check_ik_arm(func: Callable[[DeltaRobot, np.ndarray, int], float],
     ----------
     func : callable
         The student's function ``(robot, p, i) -> float``.
-    robot : DeltaRobot, optional
+    robot : DeltaRobot or str, optional
         The notebook's robot (default: the book's default robot).
     n_points : int, default 8
         Number of test points per robot.
@@ -161,7 +161,9 @@ def check_ik_arm(func: Callable[[DeltaRobot, np.ndarray, int], float],
         2 pi). Otherwise False, after printing the first point and arm that differ
         and a hint that names the likely mistake.
     """
-    robot = DeltaRobot() if robot is None else robot
+    robot = resolve_robot(robot)
+    if robot is None:
+        return False
     for k_robot, rob in enumerate((robot, _other_robot(robot))):
         points, thetas = sample_workspace(rob, n_points, seed=3 + k_robot)
         for p, theta in zip(points, thetas, strict=True):
@@ -253,7 +255,7 @@ def check_axis_bottom(z_bottom: Any, robot: DeltaRobot | None = None, *,
     ----------
     z_bottom : float
         The student's answer, in m (negative: below the base).
-    robot : DeltaRobot, optional
+    robot : DeltaRobot or str, optional
         The notebook's robot (default: the book's default robot).
     tol : float, default 1e-4
         Accepted error in m (0.1 mm).
@@ -264,7 +266,9 @@ def check_axis_bottom(z_bottom: Any, robot: DeltaRobot | None = None, *,
         True if ``z_bottom`` is within ``tol`` of the bisection answer with joint
         limits; otherwise False, after printing what is wrong and a hint.
     """
-    robot = DeltaRobot() if robot is None else robot
+    robot = resolve_robot(robot)
+    if robot is None:
+        return False
     name = "z_bottom"
     if callable(z_bottom):
         return fail(f"{name} is a function; the check needs the number",

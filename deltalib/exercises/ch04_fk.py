@@ -25,7 +25,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..kinematics import elbow_positions, fk, fk_both, sample_workspace
 from ..robot import DeltaRobot
-from ._common import call_student, fail, succeed
+from ._common import array_or_none, call_student, close, fail, resolve_robot, succeed
 
 __all__ = ["check_fk", "check_sphere_centres"]
 
@@ -57,23 +57,6 @@ def _fmt_deg(theta: NDArray[np.float64]) -> str:
 def _fmt_mm(x: NDArray[np.float64]) -> str:
     mm = np.round(1e3 * np.asarray(x), 2) + 0.0
     return np.array2string(mm, precision=2, suppress_small=True) + " mm"
-
-
-def _as_array(value: Any) -> NDArray[np.float64] | None:
-    try:
-        return np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        return None
-
-
-def _close(got: NDArray[np.float64] | None, candidate: NDArray[np.float64],
-           atol: float = 1e-9) -> bool:
-    return (
-        got is not None
-        and got.shape == candidate.shape
-        and bool(np.all(np.isfinite(got)))
-        and bool(np.allclose(got, candidate, atol=atol, rtol=1e-7))
-    )
 
 
 def _sphere_intersections(centres: ArrayLike, radius: float
@@ -159,7 +142,7 @@ def _centre_diagnosis(robot: DeltaRobot, theta: NDArray[np.float64],
     if got is not None and got.shape == (3, 3) and np.allclose(got, 1e3 * right, atol=1e-6):
         return "your centres are in millimetres: deltalib works in metres"
     for candidate, hint in candidates:
-        if _close(got, candidate):
+        if close(got, candidate, atol=1e-9):
             return hint
     return None
 
@@ -175,7 +158,7 @@ def check_sphere_centres(func: Callable[[DeltaRobot, NDArray[np.float64]], Any],
     ----------
     func : callable
         The student's function ``(robot, theta) -> array of shape (3, 3)``.
-    robot : DeltaRobot, optional
+    robot : DeltaRobot or str, optional
         The notebook's robot (default: the book's default robot).
     n_poses : int, default 6
         Number of test poses per robot (the first is the home pose).
@@ -186,7 +169,9 @@ def check_sphere_centres(func: Callable[[DeltaRobot, NDArray[np.float64]], Any],
         True if every centre agrees to 1e-9 m; otherwise False, after printing the
         first pose that differs and a hint naming the likely mistake.
     """
-    robot = DeltaRobot() if robot is None else robot
+    robot = resolve_robot(robot)
+    if robot is None:
+        return False
     for k_robot, rob in enumerate((robot, _other_robot(robot))):
         for theta in _poses(rob, n_poses, seed=11 + k_robot):
             with np.errstate(all="ignore"):
@@ -198,7 +183,7 @@ def check_sphere_centres(func: Callable[[DeltaRobot, NDArray[np.float64]], Any],
             if value is None:
                 return fail(f"the result {at} is None: did you forget to return it?",
                             _CENTRE_STEPS)
-            got = _as_array(value)
+            got = array_or_none(value)
             if got is None:
                 return fail(f"the result {at} should be an array of numbers, got {value!r}",
                             _CENTRE_STEPS)
@@ -206,7 +191,7 @@ def check_sphere_centres(func: Callable[[DeltaRobot, NDArray[np.float64]], Any],
                 return fail(f"the result {at} has shape {got.shape}, expected (3, 3): one "
                             "row (x, y, z) per arm", _CENTRE_STEPS)
             expected = _centres(rob, theta, -rob.platform_radius)
-            if _close(got, expected):
+            if close(got, expected, atol=1e-9):
                 continue
             if not np.all(np.isfinite(got)):
                 return fail(f"the result {at} contains NaN or inf", _CENTRE_STEPS)
@@ -251,7 +236,7 @@ def _fk_diagnosis(robot: DeltaRobot, theta: NDArray[np.float64],
                   got: NDArray[np.float64] | None) -> str | None:
     r, ell = robot.platform_radius, robot.forearm
     low, high = fk_both(robot, theta)
-    if _close(got, high, atol=1e-7):
+    if close(got, high, atol=1e-7):
         return ("this is the other intersection, above the plane of the sphere centres: "
                 "take the root with the smaller z (the platform hangs below the elbows)")
     if got is not None and got.shape == (3,) and np.allclose(got, 1e3 * low, atol=1e-4):
@@ -263,10 +248,10 @@ def _fk_diagnosis(robot: DeltaRobot, theta: NDArray[np.float64],
         (+r, "the shift has the wrong sign: the sphere centres are E_i - r u_i"),
     ):
         sol = _sphere_intersections(_centres(robot, theta, shift), ell)
-        if sol is not None and any(_close(got, s, atol=1e-7) for s in sol):
+        if sol is not None and any(close(got, s, atol=1e-7) for s in sol):
             return hint
     sol = _sphere_intersections(_centres(robot, np.radians(theta), -r), ell)
-    if sol is not None and any(_close(got, s, atol=1e-7) for s in sol):
+    if sol is not None and any(close(got, s, atol=1e-7) for s in sol):
         return "theta is already in radians: do not convert it with np.radians"
     return None
 
@@ -284,7 +269,7 @@ def check_fk(func: Callable[[DeltaRobot, NDArray[np.float64]], Any],
     ----------
     func : callable
         The student's function ``(robot, theta) -> array of shape (3,)``.
-    robot : DeltaRobot, optional
+    robot : DeltaRobot or str, optional
         The notebook's robot (default: the book's default robot).
     n_poses : int, default 8
         Number of test poses per robot (the first is the home pose).
@@ -295,7 +280,9 @@ def check_fk(func: Callable[[DeltaRobot, NDArray[np.float64]], Any],
         True if every position agrees to 1e-7 m; otherwise False, after printing
         the first pose that differs and a hint naming the likely mistake.
     """
-    robot = DeltaRobot() if robot is None else robot
+    robot = resolve_robot(robot)
+    if robot is None:
+        return False
     for k_robot, rob in enumerate((robot, _other_robot(robot))):
         for theta in _poses(rob, n_poses, seed=21 + k_robot):
             at = f"at theta = {_fmt_deg(theta)}"
@@ -315,7 +302,7 @@ def check_fk(func: Callable[[DeltaRobot, NDArray[np.float64]], Any],
             if value is None:
                 return fail(f"the result {at} is None: did you forget to return p?",
                             _FK_STEPS)
-            got = _as_array(value)
+            got = array_or_none(value)
             if got is None:
                 return fail(f"the result {at} should be an array of numbers, got {value!r}",
                             _FK_STEPS)
@@ -326,7 +313,7 @@ def check_fk(func: Callable[[DeltaRobot, NDArray[np.float64]], Any],
                 return fail(f"the result {at} has shape {got.shape}, expected (3,): the "
                             "point (x, y, z)", _FK_STEPS)
             expected = fk(rob, theta)
-            if _close(got, expected, atol=1e-7):
+            if close(got, expected, atol=1e-7):
                 continue
             if not np.all(np.isfinite(got)):
                 home = not np.any(theta)

@@ -21,25 +21,9 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..kinematics import jacobian, sample_workspace
 from ..robot import DeltaRobot
-from ._common import call_student, compare, fail, succeed
+from ._common import array_or_none, call_student, close, compare, fail, resolve_robot, succeed
 
 __all__ = ["check_holding_torque", "check_jacobian_fd", "check_platform_speed"]
-
-
-def _as_float_array(value: Any) -> NDArray[np.float64] | None:
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        return None
-    return arr
-
-
-def _close(a: NDArray[np.float64] | None, b: NDArray[np.float64], rtol: float = 1e-3) -> bool:
-    """True if ``a`` has the shape of ``b`` and agrees with it to ``rtol`` of its size."""
-    if a is None or a.shape != b.shape or not np.all(np.isfinite(a)):
-        return False
-    scale = max(float(np.max(np.abs(b))), 1e-12)
-    return bool(np.max(np.abs(a - b)) <= rtol * scale)
 
 
 def _test_poses(robot: DeltaRobot, n: int, seed: int) -> NDArray[np.float64]:
@@ -66,7 +50,7 @@ def check_jacobian_fd(func: Callable[[DeltaRobot, NDArray[np.float64]], ArrayLik
     ----------
     func : callable
         ``func(robot, theta) -> array of shape (3, 3)``.
-    robot : DeltaRobot, optional
+    robot : DeltaRobot or str, optional
         The robot to test on (default: the book's default robot).
 
     Returns
@@ -75,31 +59,33 @@ def check_jacobian_fd(func: Callable[[DeltaRobot, NDArray[np.float64]], ArrayLik
         True if the Jacobian agrees at every test pose; otherwise False, after
         printing what differs, at which pose, and a hint.
     """
-    robot = DeltaRobot() if robot is None else robot
+    robot = resolve_robot(robot)
+    if robot is None:
+        return False
     for theta in _test_poses(robot, 4, seed=5):
         ok, got = call_student(func, robot, theta.copy(), what="your Jacobian function")
         if not ok:
             return False
         expected = jacobian(robot, theta)
-        g = _as_float_array(got)
+        g = array_or_none(got)
         at = f"at theta = {_deg(theta)}"
         if g is not None and g.shape == (3, 3) and np.all(np.isfinite(g)):
             if np.allclose(g, expected, atol=1e-6, rtol=1e-5):
                 continue
             err = float(np.max(np.abs(g - expected)))
-            if _close(g, expected.T):
+            if close(g, expected.T, rtol=1e-3):
                 hint = ("your matrix is the transpose of J: column j must hold "
                         "d p / d theta_j, e.g. J[:, j] = (fk(theta + h e_j) - "
                         "fk(theta - h e_j)) / (2 h)")
-            elif _close(g, -expected):
+            elif close(g, -expected, rtol=1e-3):
                 hint = ("your matrix has the wrong sign: divide fk(theta + h e_j) - "
                         "fk(theta - h e_j) by +2 h (the plus step comes first)")
-            elif _close(g, expected * math.pi / 180):
+            elif close(g, expected * math.pi / 180, rtol=1e-3):
                 hint = ("your matrix is in m per degree: theta and the step h are in "
                         "radians, so do not convert")
-            elif _close(g, expected * 1e3):
+            elif close(g, expected * 1e3, rtol=1e-3):
                 hint = "your matrix is in mm/rad: fk returns metres, keep J in m/rad"
-            elif _close(g, expected, rtol=2e-2):
+            elif close(g, expected, rtol=2e-2):
                 hint = (f"you are close (largest error {err:.2g} m/rad) but not accurate "
                         "enough: use central differences (fk(theta + h e_j) - fk(theta - "
                         "h e_j)) / (2 h), whose error shrinks like h**2, with h about "
@@ -141,7 +127,7 @@ def check_holding_torque(
     ----------
     func : callable
         ``func(robot, theta, mass) -> array of shape (3,)``, in N m.
-    robot : DeltaRobot, optional
+    robot : DeltaRobot or str, optional
         The robot to test on (default: the book's default robot).
 
     Returns
@@ -150,7 +136,9 @@ def check_holding_torque(
         True if the torques agree at every tested pose and mass; otherwise False,
         after printing what differs, for which input, and a hint.
     """
-    robot = DeltaRobot() if robot is None else robot
+    robot = resolve_robot(robot)
+    if robot is None:
+        return False
     poses = _test_poses(robot, 3, seed=11)
     for theta, mass in zip(poses, (0.5, 2.0, 1.25), strict=True):
         ok, got = call_student(func, robot, theta.copy(), mass, what="your torque function")
@@ -159,21 +147,21 @@ def check_holding_torque(
         expected = _holding(robot, theta, mass)
         jac = jacobian(robot, theta)
         f_up = np.array([0.0, 0.0, mass * robot.gravity])
-        g = _as_float_array(got)
+        g = array_or_none(got)
         at = f"at theta = {_deg(theta)} with a {mass} kg payload"
         if g is not None and g.shape == (3,) and np.all(np.isfinite(g)):
             if np.allclose(g, expected, atol=1e-9, rtol=1e-6):
                 continue
-            if _close(g, -expected):
+            if close(g, -expected, rtol=1e-3):
                 hint = ("the sign is reversed: the weight (0, 0, -m g) pulls the platform "
                         "down, so the motors must make it push up, f = (0, 0, +m g); "
                         "equivalently tau = -J^T (weight)")
-            elif _close(g, jac @ f_up) or _close(g, -(jac @ f_up)):
+            elif close(g, jac @ f_up, rtol=1e-3) or close(g, -(jac @ f_up), rtol=1e-3):
                 hint = ("use the transpose: p_dot = J theta_dot maps joint speeds to "
                         "platform speeds, so forces map back with tau = J.T @ f")
-            elif _close(g, expected / mass):
+            elif close(g, expected / mass, rtol=1e-3):
                 hint = "multiply by the payload mass: f = (0, 0, mass * robot.gravity)"
-            elif _close(g, expected / robot.gravity):
+            elif close(g, expected / robot.gravity, rtol=1e-3):
                 hint = "f is a force in N: multiply the mass by robot.gravity"
             else:
                 hint = ("build the force the platform must exert, f = (0, 0, mass * "
@@ -207,7 +195,7 @@ def check_platform_speed(value: Any, robot: DeltaRobot | None = None,
     ----------
     value : float
         The student's answer: the largest platform speed, in m/s.
-    robot : DeltaRobot, optional
+    robot : DeltaRobot or str, optional
         The robot (default: the book's default robot).
     theta : array_like, shape (3,), optional
         The pose in rad (default: ``(0, 0, 0)``).
@@ -220,14 +208,16 @@ def check_platform_speed(value: Any, robot: DeltaRobot | None = None,
         True if ``value`` agrees to 0.1 %; otherwise False, after printing what
         differs and a hint.
     """
-    robot = DeltaRobot() if robot is None else robot
+    robot = resolve_robot(robot)
+    if robot is None:
+        return False
     theta = np.zeros(3) if theta is None else np.asarray(theta, dtype=float)
     expected = _fastest(robot, theta, omega)
     at = f"at theta = {_deg(theta)} with omega = {omega} rad/s"
     if value is None:
         return fail(f"your answer {at} is None: assign a number to the variable",
                     "compute it, e.g. with a loop over the 8 sign patterns of theta_dot")
-    arr = _as_float_array(value)
+    arr = array_or_none(value)
     if arr is None or arr.size != 1 or not np.all(np.isfinite(arr)):
         return fail(f"your answer {at} should be one finite number in m/s, got {value!r}",
                     "give the speed |p_dot| as a float, not the velocity vector")

@@ -25,7 +25,7 @@ from ..dynamics import (
 )
 from ..kinematics import jacobian, sample_workspace
 from ..robot import DeltaRobot
-from ._common import call_student, compare, fail, resolve_robot, succeed
+from ._common import array_or_none, call_student, close, compare, fail, resolve_robot, succeed
 
 __all__ = ["check_gravity_torque", "check_mass_matrix"]
 
@@ -33,22 +33,6 @@ __all__ = ["check_gravity_torque", "check_mass_matrix"]
 def _test_poses(robot: DeltaRobot, n: int = 3) -> np.ndarray:
     """A few poses spread over the workspace (fixed seed, so messages are repeatable)."""
     return sample_workspace(robot, 40, seed=11)[1][:: 40 // n][:n]
-
-
-def _as_array(value: Any) -> np.ndarray | None:
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        return None
-    return arr
-
-
-def _matches(got: Any, candidate: np.ndarray, rtol: float = 1e-4) -> bool:
-    g = _as_array(got)
-    if g is None or g.shape != candidate.shape or not np.all(np.isfinite(g)):
-        return False
-    scale = max(float(np.abs(candidate).max()), 1e-12)
-    return bool(np.abs(g - candidate).max() <= rtol * scale)
 
 
 def _deg(theta: np.ndarray) -> str:
@@ -69,7 +53,7 @@ def check_gravity_torque(func: Callable[[DeltaRobot, np.ndarray], Any],
     ----------
     func : callable
         The student's function ``func(robot, theta) -> Gamma``.
-    robot : DeltaRobot, optional
+    robot : DeltaRobot or str, optional
         The robot of the notebook (default: the book's default robot).
 
     Returns
@@ -92,25 +76,25 @@ def check_gravity_torque(func: Callable[[DeltaRobot, np.ndarray], Any],
             arm = -g * (rob.upper_arm_mass * rob.upper_arm_com * rob.upper_arm
                         + elbow_mass(rob) * rob.upper_arm) * np.cos(theta)
             plat = platform_mass(rob) * g * jacobian(rob, theta)[2]
-            if _matches(got, expected, rtol=1e-4):
+            if close(got, expected, rtol=1e-4):
                 continue
-            arr = _as_array(got)
+            arr = array_or_none(got)
             if arr is not None and arr.shape == (3,) and np.all(arr == 0):
                 return fail(f"Gamma {at} is zero",
                             "fill in the loop: grad[i] = (V(theta + h e_i) - V(theta - h e_i)) "
                             "/ (2 h) with V = potential_energy(robot, ...)")
-            if _matches(got, -expected):
+            if close(got, -expected, rtol=1e-4):
                 return fail(f"Gamma {at} has the wrong sign",
                             "Gamma = +dV/dtheta: the torque the motors apply to hold the "
                             "pose; check the order V(theta + h e_i) - V(theta - h e_i)")
-            if _matches(got, arm):
+            if close(got, arm, rtol=1e-4):
                 return fail(f"Gamma {at} holds the arms but not the platform",
                             "the platform's weight counts too: differentiate the whole "
                             "potential_energy, or add m_p g J[2, :]")
-            if _matches(got, plat):
+            if close(got, plat, rtol=1e-4):
                 return fail(f"Gamma {at} holds the platform but not the arms",
                             "the upper arms and elbows have weight too")
-            if _matches(got, expected, rtol=3e-2):
+            if close(got, expected, rtol=3e-2):
                 return fail(
                     f"Gamma {at} is {np.array2string(np.asarray(got, dtype=float), precision=5)}"
                     f" N m, close to but not within 1e-4 of "
@@ -141,7 +125,7 @@ def check_mass_matrix(func: Callable[[DeltaRobot, np.ndarray], Any],
     ----------
     func : callable
         The student's function ``func(robot, theta) -> M``.
-    robot : DeltaRobot, optional
+    robot : DeltaRobot or str, optional
         The robot of the notebook (default: the book's default robot).
 
     Returns
@@ -187,10 +171,10 @@ def check_mass_matrix(func: Callable[[DeltaRobot, np.ndarray], Any],
                 (ia + (mp - rob.payload) * jac.T @ jac, "ignores the payload",
                  "m_p includes robot.payload (or use robot.moving_platform_mass)"),
             ]
-            if _matches(got, expected, rtol=1e-8):
+            if close(got, expected, rtol=1e-8):
                 continue
             for candidate, what, hint in wrong:
-                if _matches(got, candidate, rtol=1e-8):
+                if close(got, candidate, rtol=1e-8):
                     return fail(f"your M {at} {what}", hint)
             if not compare(got, expected, name="M", at=at, unit=" kg m^2", rtol=1e-8,
                            atol=1e-12,

@@ -19,29 +19,13 @@ from ..dynamics import elbow_mass, gravity_stiffness, gravity_torque, mass_matri
 from ..kinematics import jacobian, sample_workspace
 from ..linear import linearize
 from ..robot import DeltaRobot
-from ._common import call_student, compare, fail, resolve_robot, succeed
+from ._common import array_or_none, call_student, close, compare, fail, resolve_robot, succeed
 
 __all__ = ["check_operating_torque", "check_state_matrix"]
 
 
 def _test_poses(robot: DeltaRobot) -> np.ndarray:
     return sample_workspace(robot, 40, seed=13)[1][[0, 13, 26]]
-
-
-def _as_array(value: Any) -> np.ndarray | None:
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        return None
-    return arr
-
-
-def _matches(got: Any, candidate: np.ndarray, rtol: float) -> bool:
-    g = _as_array(got)
-    if g is None or g.shape != candidate.shape or not np.all(np.isfinite(g)):
-        return False
-    scale = max(float(np.abs(candidate).max()), 1e-12)
-    return bool(np.abs(g - candidate).max() <= rtol * scale)
 
 
 def _deg(theta: np.ndarray) -> str:
@@ -56,7 +40,7 @@ def _torque_diagnosis(got: Any, robot: DeltaRobot, theta: np.ndarray, at: str) -
     arm = -g * (robot.upper_arm_mass * robot.upper_arm_com * robot.upper_arm
                 + elbow_mass(robot) * robot.upper_arm) * np.cos(theta)
     mp = platform_mass(robot)
-    arr = _as_array(got)
+    arr = array_or_none(got)
     if arr is not None and arr.shape == (3,) and np.all(arr == 0):
         return fail(f"tau0 {at} is zero",
                     "gravity pulls on the arms and the platform: the motors must push back")
@@ -79,10 +63,10 @@ def _torque_diagnosis(got: Any, robot: DeltaRobot, theta: np.ndarray, at: str) -
         (np.degrees(expected), "looks like it was multiplied by 180/pi",
          "torques are in N m; keep angles in rad inside the computation"),
     ]
-    if _matches(got, expected, rtol=1e-6):
+    if close(got, expected, rtol=1e-6):
         return True
     for candidate, what, hint in wrong:
-        if _matches(got, candidate, rtol=1e-6):
+        if close(got, candidate, rtol=1e-6):
             return fail(f"tau0 {at} {what}", hint)
     return compare(got, expected, name="tau0", at=at, unit=" N m", rtol=1e-6,
                    atol=1e-9 * max(1.0, float(np.abs(expected).max())),
@@ -102,7 +86,7 @@ def check_operating_torque(answer: Any, robot: DeltaRobot | None = None,
     ----------
     answer : callable or array_like, shape (3,)
         The student's function, or the student's torques in N m.
-    robot : DeltaRobot, optional
+    robot : DeltaRobot or str, optional
         The robot of the notebook (default: the book's default robot).
     theta0 : array_like, shape (3,), optional
         The operating pose in rad; needed when ``answer`` is an array.
@@ -127,7 +111,7 @@ def check_operating_torque(answer: Any, robot: DeltaRobot | None = None,
     if theta0 is None:
         return fail("an array answer needs the pose: call check_operating_torque(tau0, robot, "
                     "theta0)", "pass theta0 (rad) as the third argument")
-    th = _as_array(theta0)
+    th = array_or_none(theta0)
     if th is None or th.shape != (3,) or not np.all(np.isfinite(th)):
         return fail(f"theta0 should be three finite angles in rad, got {theta0!r}",
                     "pass the notebook's operating pose, e.g. op.theta")
@@ -157,7 +141,7 @@ def check_state_matrix(func: Callable[[DeltaRobot, np.ndarray], Any],
     ----------
     func : callable
         The student's function ``func(robot, theta0) -> A``.
-    robot : DeltaRobot, optional
+    robot : DeltaRobot or str, optional
         The robot of the notebook (default: the book's default robot).
 
     Returns
@@ -178,7 +162,7 @@ def check_state_matrix(func: Callable[[DeltaRobot, np.ndarray], Any],
         m = mass_matrix(robot, theta)
         dg = gravity_stiffness(robot, theta)
         minv = np.linalg.inv(m)
-        arr = _as_array(got)
+        arr = array_or_none(got)
         if arr is not None and arr.shape == (6, 6) and np.all(arr == 0):
             return fail(f"A {at} is all zeros",
                         "the top right block is the identity (d theta/dt = theta_dot) and the "
@@ -202,10 +186,10 @@ def check_state_matrix(func: Callable[[DeltaRobot, np.ndarray], Any],
             (np.block([[-minv @ dg, z], [z, eye]]), "has the blocks in the wrong places",
              "A = [[0, I], [K, 0]] for the state [theta, theta_dot]"),
         ]
-        if _matches(got, expected, rtol=1e-5):
+        if close(got, expected, rtol=1e-5):
             continue
         for candidate, what, hint in wrong:
-            if _matches(got, candidate, rtol=1e-5):
+            if close(got, candidate, rtol=1e-5):
                 return fail(f"your A {at} {what}", hint)
         if not compare(got, expected, name="A", at=at, unit=" 1/s^2", rtol=1e-5,
                        atol=1e-5 * float(np.abs(expected).max()),

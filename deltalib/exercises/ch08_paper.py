@@ -14,18 +14,13 @@ import math
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
 from .. import paper as _paper
-from ._common import as_array, fail, succeed
+from ._common import as_array, close, fail, succeed
 
 __all__ = ["check_implied_inertia", "check_transform"]
 
 _DEG = 180.0 / math.pi
-
-
-def _near(a: NDArray, b: NDArray, rtol: float = 1e-4) -> bool:
-    return a.shape == b.shape and bool(np.allclose(a, b, rtol=rtol, atol=rtol * np.abs(b).max()))
 
 
 def check_transform(T: Any) -> bool:
@@ -53,23 +48,23 @@ def check_transform(T: Any) -> bool:
         return False
     ref = _paper.joint_coordinate_transform()
     c1 = _paper.C[:, :3]
-    if _near(t, ref):
+    if close(t, ref, rtol=1e-4):
         return succeed("z = T x turns the paper's state into the joint angles (rad) and "
                        "rates (rad/s); C T^-1 = (180/pi) [I, 0]. Note T[1] = e1: the paper's "
                        "x1 is the second joint angle.")
-    if _near(t, ref * _DEG):
+    if close(t, ref * _DEG, rtol=1e-4):
         return fail("T is 180/pi (57.3) times too large: with blockdiag(C1, C1) the new "
                     "state is the joint angles in degrees",
                     "C gives degrees; divide C1 by 180/pi so that z is in rad and rad/s")
-    if np.linalg.matrix_rank(t) == 6 and _near(np.linalg.inv(t), ref):
+    if np.linalg.matrix_rank(t) == 6 and close(np.linalg.inv(t), ref, rtol=1e-4):
         return fail("T is the inverse of the transform: it gives x = T z, not z = T x",
                     "the joint angles are theta = (pi/180) C1 x_pos: that matrix maps x to z")
-    if _near(t[:3, :3], ref[:3, :3]) and not _near(t[3:, 3:], ref[3:, 3:]):
+    if close(t[:3, :3], ref[:3, :3], rtol=1e-4) and not close(t[3:, 3:], ref[3:, 3:], rtol=1e-4):
         return fail("the position block T[:3, :3] is right, but the velocity block "
                     "T[3:, 3:] is not",
                     "the last three states are the derivatives of the first three "
                     "(A[:3, 3:] = I), so the rates transform with the same matrix")
-    if _near(t[:3, :3], c1.T / _DEG):
+    if close(t[:3, :3], c1.T / _DEG, rtol=1e-4):
         return fail("T[:3, :3] is the transpose of C1 * pi / 180",
                     "row i of C1 gives joint angle i: theta = (pi/180) C1 x_pos, no transpose")
     if np.abs(t[:3, 3:]).max() > 1e-12 or np.abs(t[3:, :3]).max() > 1e-12:
@@ -78,7 +73,7 @@ def check_transform(T: Any) -> bool:
     if abs(np.linalg.det(t)) < 1e-12:
         return fail("T is singular: a change of coordinates must be invertible", hint)
     cz = np.round(c1 @ np.linalg.inv(t[:3, :3]), 4)
-    if not _near(t[:3, :3], ref[:3, :3]):
+    if not close(t[:3, :3], ref[:3, :3], rtol=1e-4):
         return fail("with your position block T1 = T[:3, :3], C1 T1^-1 is\n"
                     f"{cz}\ninstead of (180/pi) I = 57.2958 I",
                     hint)
@@ -111,25 +106,25 @@ def check_implied_inertia(M: Any) -> bool:
     joint = _paper.paper_model("joint")
     bz = np.asarray(joint.B)[3:]
     b0 = _paper.B[3:]
-    if _near(m, ref):
+    if close(m, ref, rtol=1e-4):
         return succeed(f"M = B_z^-1 has diagonal {np.diag(ref).round(4)} kg m^2 and is "
                        f"symmetric to {100 * _paper.relative_asymmetry(ref):.2f} % of its "
                        "largest entry, as an inertia matrix should be.")
-    if _near(m, bz):
+    if close(m, bz, rtol=1e-4):
         return fail("M is B_z itself, which is M^-1 (accelerations per torque)",
                     "invert the block: np.linalg.inv(B_z)")
-    if _near(m, np.linalg.inv(b0)):
+    if close(m, np.linalg.inv(b0), rtol=1e-4):
         return fail("M is the inverse of the printed B block, in the paper's coordinates: "
                     f"it is far from symmetric ({_paper.relative_asymmetry(m):.0%})",
                     "use the model in joint coordinates, paper_model('joint'), whose inputs "
                     "and states are conjugate (torque and angle of the same joint)")
-    if _near(m, b0):
+    if close(m, b0, rtol=1e-4):
         return fail("M is the printed B block, in the paper's coordinates and not inverted",
                     "transform to joint coordinates (paper_model('joint')) and invert the "
                     "lower block of B")
-    if _near(m, ref.T):
+    if close(m, ref.T, rtol=1e-4):
         return fail("M is the transpose of the implied inertia", hint)
-    if _near(m, -ref):
+    if close(m, -ref, rtol=1e-4):
         return fail("M has the wrong sign: an inertia matrix is positive definite", hint)
     return fail("M is not the inverse of the lower block B_z of B: M @ B_z should be the "
                 f"identity, yours gives\n{np.round(m @ bz, 4)}", hint)

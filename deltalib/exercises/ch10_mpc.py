@@ -20,14 +20,9 @@ from numpy.typing import NDArray
 
 from .. import paper as _paper
 from ..mpc import LinearMPC, prediction_matrices
-from ._common import as_array, call_student, fail, succeed
+from ._common import as_array, call_student, close, fail, succeed
 
 __all__ = ["check_prediction_matrices", "check_unconstrained_gain", "unconstrained_gain"]
-
-
-def _close(a: NDArray, b: NDArray, rtol: float = 1e-6) -> bool:
-    return a.shape == b.shape and bool(
-        np.allclose(a, b, rtol=rtol, atol=rtol * max(1.0, float(np.abs(b).max()))))
 
 
 def _prediction_cases() -> list[tuple[str, NDArray, NDArray, NDArray, int, int]]:
@@ -87,25 +82,25 @@ def check_prediction_matrices(func: Callable[..., Any]) -> bool:
         th = as_array(out[1], "Theta", (p * ny, m * nu), hint, at=at)
         if th is None:
             return False
-        if not _close(sx, ref.Sx):
+        if not close(sx, ref.Sx, rtol=1e-6, atol=1e-6):
             shifted = np.vstack([C @ np.linalg.matrix_power(A, i) for i in range(p)])
-            if _close(sx, shifted):
+            if close(sx, shifted, rtol=1e-6, atol=1e-6):
                 return fail(f"Sx {at} starts at C A^0 = C: that is y(k), not y(k+1)",
                             "the predictions start one step ahead: row block i is C A^i, "
                             "i = 1..p")
             return fail(f"Sx {at} differs from the expected one (largest difference "
                         f"{np.abs(sx - ref.Sx).max():.3g})", hint)
-        if not _close(th, ref.Theta):
+        if not close(th, ref.Theta, rtol=1e-6, atol=1e-6):
             G = ref.G
             # the most frequent slips: the input matrix G itself (moves = inputs), and
             # blocking without holding the inputs after the m moves
-            if m < p and _close(th, G[:, :m * nu]):
+            if m < p and close(th, G[:, :m * nu], rtol=1e-6, atol=1e-6):
                 return fail(f"Theta {at} maps inputs, not moves: its blocks are C A^(i-1-j) B "
                             "(the matrix G of Y = Sx x + G U)",
                             "a move du(k+j) changes every later input u(k+j), u(k+j+1), ...: "
                             "sum the blocks, Theta = G T with u(k+j) = u(k-1) + du(k) + ... ")
             no_hold = G[:, :m * nu] @ np.kron(np.tril(np.ones((m, m))), np.eye(nu))
-            if m < p and _close(th, no_hold):
+            if m < p and close(th, no_hold, rtol=1e-6, atol=1e-6):
                 return fail(f"Theta {at} forgets that the inputs are held after the m moves: "
                             "the last move keeps acting until y(k+p)",
                             "u(k+j) = u(k-1) + du(k) + ... + du(k + min(j, m-1)) for every "
@@ -193,7 +188,7 @@ def check_unconstrained_gain(func: Callable[..., Any]) -> bool:
         if out is not None and np.shape(out) == (m * nu, p * ny) and m > 1:
             try:
                 full = np.asarray(out, dtype=float)
-                if _close(full[:nu], ref):
+                if close(full[:nu], ref, rtol=1e-6, atol=1e-6):
                     return fail(f"K {at} has all {m * nu} rows, one per planned move",
                                 "only the first move is applied (receding horizon): keep the "
                                 "first nu rows, K[:nu]")
@@ -202,22 +197,22 @@ def check_unconstrained_gain(func: Callable[..., Any]) -> bool:
         k = as_array(out, "K", (nu, p * ny), hint, at=at)
         if k is None:
             return False
-        if _close(k, ref, rtol=1e-6):
+        if close(k, ref, rtol=1e-6, atol=1e-6):
             continue
         theta = mpc.prediction.Theta
         wy = np.tile(mpc.output_weight, p)
         wdu = np.tile(mpc.rate_weight, m)
         unsquared = np.linalg.solve(theta.T @ (wy[:, None] * theta) + np.diag(wdu),
                                     theta.T * wy[None, :])[:nu]
-        if _close(k, unsquared, rtol=1e-5):
+        if close(k, unsquared, rtol=1e-5, atol=1e-5):
             return fail(f"K {at} uses the weights unsquared",
                         "the cost is ||W (y - r)||^2: the weights multiply the error before "
                         "squaring, so Q = W**2")
         no_rate = np.linalg.lstsq(wy[:, None] * theta, np.diag(wy), rcond=None)[0][:nu]
-        if _close(k, no_rate, rtol=1e-5):
+        if close(k, no_rate, rtol=1e-5, atol=1e-5):
             return fail(f"K {at} leaves out the rate weight (a pure least-squares fit)",
                         "add Q_du = diag(np.tile(mpc.rate_weight, m))**2 to Theta^T Qy Theta")
-        if _close(k, -ref, rtol=1e-6):
+        if close(k, -ref, rtol=1e-6, atol=1e-6):
             return fail(f"K {at} has the wrong sign",
                         "the move pushes the prediction towards the reference: "
                         "du = +K (R - free response)")

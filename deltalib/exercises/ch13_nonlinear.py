@@ -22,7 +22,7 @@ from ..kinematics import jacobian, sample_workspace
 from ..robot import DeltaRobot
 from ..robot_mpc import RobotMPC
 from ..simulation import simulate
-from ._common import call_student, compare, fail, resolve_robot, succeed
+from ._common import array_or_none, call_student, close, compare, fail, resolve_robot, succeed
 
 __all__ = ["check_gravity_feedforward", "check_holding_torque_payload"]
 
@@ -33,20 +33,6 @@ def _poses(robot: DeltaRobot) -> np.ndarray:
 
 def _deg(theta: np.ndarray) -> str:
     return f"theta = {np.array2string(np.degrees(theta), precision=1)} deg"
-
-
-def _array(value: Any) -> np.ndarray | None:
-    try:
-        return np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        return None
-
-
-def _is(got: Any, candidate: np.ndarray, rtol: float = 1e-6) -> bool:
-    g = _array(got)
-    if g is None or g.shape != candidate.shape or not np.all(np.isfinite(g)):
-        return False
-    return bool(np.abs(g - candidate).max() <= rtol * max(float(np.abs(candidate).max()), 1e-9))
 
 
 # ------------------------------------------------------------------ gravity compensation
@@ -65,7 +51,7 @@ def check_gravity_feedforward(func: Callable[[DeltaRobot, np.ndarray, np.ndarray
     func : callable
         The student's function ``func(robot, y, u_mpc)``: measured angles ``y`` (rad),
         the MPC's torque ``u_mpc`` (N m), both shape (3,); returns the joint torques (N m).
-    robot : DeltaRobot, optional
+    robot : DeltaRobot or str, optional
         The robot of the notebook (default: the book's default robot).
 
     Returns
@@ -87,7 +73,7 @@ def check_gravity_feedforward(func: Callable[[DeltaRobot, np.ndarray, np.ndarray
         at = f"at {_deg(theta)} with u_mpc = {np.array2string(u_mpc, precision=3)} N m"
         gam = gravity_torque(robot, theta)
         expected = gam + u_mpc
-        if _is(got, expected):
+        if close(got, expected, rtol=1e-6):
             continue
         if theta0 is None:
             from ..robot_mpc import design_pose
@@ -105,7 +91,7 @@ def check_gravity_feedforward(func: Callable[[DeltaRobot, np.ndarray, np.ndarray
              "evaluate gravity_torque at y, the pose measured now"),
         ]
         for candidate, what, hint in wrong:
-            if _is(got, candidate):
+            if close(got, candidate, rtol=1e-6):
                 return fail(f"the torque {at} {what}", hint)
         return compare(got, expected, name="the torque", at=at, unit=" N m", rtol=1e-6,
                        atol=1e-9, hint="tau = gravity_torque(robot, y) + u_mpc")
@@ -125,7 +111,7 @@ def check_gravity_feedforward(func: Callable[[DeltaRobot, np.ndarray, np.ndarray
         def step(self, y: np.ndarray, r: np.ndarray) -> np.ndarray:
             v = inner.step(y, r) - inner.last_feedforward
             ok, tau = call_student(func, robot, np.array(y), v, what="your torque function")
-            arr = _array(tau) if ok else None
+            arr = array_or_none(tau) if ok else None
             if arr is None or arr.shape != (3,) or not np.all(np.isfinite(arr)):
                 errors.append(f"at t = {inner.time - inner.dt:.2f} s it returned {tau!r}")
                 return np.clip(gravity_torque(robot, y) + v, self.u_min, self.u_max)
@@ -155,9 +141,9 @@ def _payload_diagnosis(got: Any, robot: DeltaRobot, theta: np.ndarray, payload: 
     g = robot.gravity
     jac = jacobian(robot, theta)
     expected = payload * g * jac[2]
-    if _is(got, expected):
+    if close(got, expected, rtol=1e-6):
         return True
-    arr = _array(got)
+    arr = array_or_none(got)
     if arr is not None and arr.shape == (3,) and np.all(arr == 0):
         return fail(f"the extra torque {at} is zero",
                     "the payload's weight m g pulls the platform down; map it to the joints "
@@ -177,7 +163,7 @@ def _payload_diagnosis(got: Any, robot: DeltaRobot, theta: np.ndarray, payload: 
          "torques are in N m; keep angles in rad"),
     ]
     for candidate, what, hint in wrong:
-        if _is(got, candidate):
+        if close(got, candidate, rtol=1e-6):
             return fail(f"the extra torque {at} {what}", hint)
     return compare(got, expected, name="the extra torque", at=at, unit=" N m", rtol=1e-6,
                    atol=1e-9, hint="extra = m g J[2, :] with J = jacobian(robot, theta)")
@@ -198,7 +184,7 @@ def check_holding_torque_payload(answer: Any, robot: DeltaRobot | None = None,
     ----------
     answer : callable or array_like, shape (3,)
         The student's function or torques (N m).
-    robot : DeltaRobot, optional
+    robot : DeltaRobot or str, optional
         The nominal robot (default: the book's default robot).
     theta : array_like, shape (3,), optional
         The pose in rad (needed for an array answer).
@@ -226,7 +212,7 @@ def check_holding_torque_payload(answer: Any, robot: DeltaRobot | None = None,
         return fail("an array answer needs the pose and the mass: call "
                     "check_holding_torque_payload(extra, robot, theta, payload)",
                     "pass theta (rad) and payload (kg) as well")
-    th = _array(theta)
+    th = array_or_none(theta)
     if th is None or th.shape != (3,) or not np.all(np.isfinite(th)):
         return fail(f"theta should be three finite angles in rad, got {theta!r}",
                     "pass the pose of the notebook, in rad")

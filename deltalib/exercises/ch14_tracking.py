@@ -22,17 +22,9 @@ from ..kinematics import fk, reachable, sample_workspace
 from ..robot import DeltaRobot
 from ..tracking import comfortable_height, peak_joint_speed
 from ..trajectory import CartesianPath, pick_and_place
-from ._common import call_student, compare, fail, succeed
+from ._common import call_student, compare, fail, resolve_robot, succeed
 
 __all__ = ["check_cartesian_error", "check_path_in_workspace", "check_peak_joint_speed"]
-
-
-def _is_robot(robot: Any) -> bool:
-    if isinstance(robot, DeltaRobot):
-        return True
-    fail(f"robot should be a DeltaRobot, got {type(robot).__name__}",
-         "pass the notebook's robot, e.g. robot = DeltaRobot.preset(ROBOT)")
-    return False
 
 
 def check_cartesian_error(func: Callable[..., Any], robot: DeltaRobot | None = None) -> bool:
@@ -48,7 +40,7 @@ def check_cartesian_error(func: Callable[..., Any], robot: DeltaRobot | None = N
     func : callable
         The student's function: ``theta`` of shape (n, 3) in rad and ``p_ref`` of
         shape (n, 3) in m in, an array of shape (n,) in mm out.
-    robot : DeltaRobot, optional
+    robot : DeltaRobot or str, optional
         The robot to test on (default the book's default robot).
 
     Returns
@@ -56,8 +48,8 @@ def check_cartesian_error(func: Callable[..., Any], robot: DeltaRobot | None = N
     bool
         True if ``func`` agrees with the reference to 1e-6 mm.
     """
-    robot = DeltaRobot() if robot is None else robot
-    if not _is_robot(robot):
+    robot = resolve_robot(robot)
+    if robot is None:
         return False
     p_true, theta = sample_workspace(robot, 8, seed=14)
     rng = np.random.default_rng(14)
@@ -113,8 +105,8 @@ def check_peak_joint_speed(value: Any, robot: DeltaRobot, path: CartesianPath) -
     ----------
     value : float
         The student's answer in deg/s.
-    robot : DeltaRobot
-        The robot.
+    robot : DeltaRobot or str
+        The robot, or a preset name.
     path : CartesianPath
         The path.
 
@@ -123,7 +115,8 @@ def check_peak_joint_speed(value: Any, robot: DeltaRobot, path: CartesianPath) -
     bool
         True if within 1 % of ``max |J^-1 p_dot|`` over the path.
     """
-    if not _is_robot(robot):
+    robot = resolve_robot(robot, default=False)
+    if robot is None:
         return False
     path = _path(path)
     if path is None:
@@ -199,15 +192,15 @@ def check_path_in_workspace(func: Callable[..., Any], robot: DeltaRobot | None =
     ----------
     func : callable
         The student's function, returning a bool.
-    robot : DeltaRobot, optional
+    robot : DeltaRobot or str, optional
         The robot (default the book's default robot).
 
     Returns
     -------
     bool
     """
-    robot = DeltaRobot() if robot is None else robot
-    if not _is_robot(robot):
+    robot = resolve_robot(robot)
+    if robot is None:
         return False
     hint = ("sample the path at a few hundred times with path.position(t), add the six "
             "offsets (+-margin along x, y, z) to each point, and require reachable(robot, "
