@@ -1,8 +1,8 @@
 """Robustness of the MPC's linear loop: loop-at-a-time loops, disk margins, delays.
 
 While no limit is active the MPC is the linear controller of
-:func:`~deltalib.mpc.linear_controller.unconstrained_controller`, and its loop at the
-plant input, :func:`~deltalib.mpc.linear_controller.input_loop`, is an ordinary
+:func:`~deltalib.mpc.unconstrained_controller`, and its loop at the
+plant input, :func:`~deltalib.mpc.input_loop`, is an ordinary
 discrete loop transfer function ``L``. Chapter 16 reads its robustness from ``L``:
 
 * :func:`loop_at_a_time`: the SISO loop seen at one plant input while the other
@@ -18,6 +18,7 @@ discrete loop transfer function ``L``. Chapter 16 reads its robustness from ``L`
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -89,7 +90,7 @@ def disk_margin(L: ct.StateSpace | ct.TransferFunction, omega: ArrayLike) -> Dis
     ----------
     L : control.StateSpace or control.TransferFunction
         The square loop transfer function (continuous or discrete), e.g.
-        :func:`~deltalib.mpc.linear_controller.input_loop` or
+        :func:`~deltalib.mpc.input_loop` or
         :func:`loop_at_a_time`.
     omega : array_like
         Frequencies in rad/s at which ``S - T`` is evaluated (for a discrete loop, up
@@ -144,7 +145,9 @@ def disk_margin(L: ct.StateSpace | ct.TransferFunction, omega: ArrayLike) -> Dis
     if unstable:
         gm, pm = _margins_of_alpha(0.0)
         return DiskMargin(0.0, float("nan"), gm, pm)
-    resp = ct.frequency_response(sys, w).complex  # (n, n, len(w)) for a MIMO system
+    with warnings.catch_warnings():  # a sample on a pole of L gives inf, handled below
+        warnings.filterwarnings("ignore", message="singular matrix")
+        resp = ct.frequency_response(sys, w).complex  # (n, n, len(w)) for MIMO
     Lw = np.reshape(resp, (n, n, w.size)).transpose(2, 0, 1)
     eye = np.eye(n)
     peak, at = 0.0, float(w[0])
@@ -227,12 +230,15 @@ def loop_margins(L: ct.StateSpace | ct.TransferFunction, *,
             f"loop_margins: L must be SISO, got {L.noutputs} outputs and {L.ninputs}"
             " inputs; break one channel first (loop_at_a_time)"
         )
-    gm, pm, _, w_gm, w_pm, _ = ct.stability_margins(L, returnall=True)
+    with warnings.catch_warnings():  # evaluating L at its own poles (z = 1) is expected
+        warnings.filterwarnings("ignore", message="singular matrix")
+        gm, pm, _, w_gm, w_pm, _ = ct.stability_margins(L, returnall=True)
     w_top = np.pi / L.dt if L.isdtime(strict=True) else np.inf
 
     def at(w: float) -> complex:
         s = np.exp(1j * w * L.dt) if L.isdtime(strict=True) else 1j * w
-        with np.errstate(divide="ignore", invalid="ignore"):  # at a pole: inf
+        with np.errstate(divide="ignore", invalid="ignore"), warnings.catch_warnings():
+            warnings.filterwarnings("ignore", message="singular matrix")  # at a pole: inf
             return complex(np.ravel(L(s))[0])
 
     def refine(fun, w: float) -> float | None:
@@ -300,7 +306,7 @@ def loop_at_a_time(mpc: LinearMPC, plant: ct.StateSpace | None = None,
     mpc : LinearMPC
         The controller (its unconstrained law, valid while no limit is active).
     plant : control.StateSpace, optional
-        As in :func:`~deltalib.mpc.linear_controller.closed_loop`; default the
+        As in :func:`~deltalib.mpc.closed_loop`; default the
         controller's own model.
     channel : int, default 0
         The plant input at which the loop is broken, ``0 <= channel < nu``.
