@@ -37,6 +37,7 @@ import contextlib
 import datetime
 import gc
 import math
+import os
 import platform
 import statistics
 import sys
@@ -204,7 +205,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     repeats = args.repeats or (5 if args.quick else 15)
     runs = args.runs or (2 if args.quick else 5)
     print(f"# {datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d %H:%M} UTC, "
-          f"Python {platform.python_version()}, {platform.machine()}")
+          f"Python {platform.python_version()}, {platform.machine()}, {os.cpu_count()} cores, "
+          f"load average {os.getloadavg()[0]:.1f} (other jobs share the machine)")
     print(f"one pose of DeltaRobot.preset('book_default'), median [min-max] over {repeats} "
           "alternated repetitions")
     table = one_pose_table(repeats, number=150 if args.quick else 300)

@@ -415,7 +415,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     repeats = args.repeats or (2 if args.quick else 5)
     print(f"# {datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d %H:%M} UTC, "
-          f"Python {platform.python_version()}, {platform.machine()}")
+          f"Python {platform.python_version()}, {platform.machine()}, {os.cpu_count()} cores, "
+          f"load average {os.getloadavg()[0]:.1f} (other jobs share the machine)")
     res = run(n_steps=120, repeats=repeats, do_mpc_steps=30 if args.quick else None)
     for line in res["skipped"]:
         print(line)

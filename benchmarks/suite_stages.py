@@ -5,6 +5,7 @@ Run from the repository root (the venv active)::
     python benchmarks/suite_stages.py             # build, notebooks, unit tests, browser
     python benchmarks/suite_stages.py --install   # and first a fresh venv from requirements.txt
     python benchmarks/suite_stages.py --quick     # the cold build and the browser only
+    python benchmarks/suite_stages.py --workdir /tmp/s --keep --stages browser  # one stage
 
 Everything runs on a clean copy of the committed tree (``git archive HEAD``, or the
 working tree with ``--working-tree``) in a new temporary directory, so the build is
@@ -22,8 +23,9 @@ the notebook kernels). The stages, each one command timed on the wall clock:
 * **unit tests**: the rest of ``tests/`` (``deltalib``'s unit and property tests, the
   exercise checks, the benchmark's correctness);
 * **browser**: the built pages in headless Chromium (``tests/test_book.py`` on the
-  built HTML, ``DELTA_BOOK_PREBUILT=1``) and the notebooks in a real JupyterLab
-  (``tests/test_jupyterlab.py``).
+  HTML of the build stage, ``DELTA_BOOK_PREBUILT=1``, without ``test_book_builds``,
+  which is the build stage) and, where the tree has it, the notebooks in a real
+  JupyterLab (``tests/test_jupyterlab.py``).
 
 Every pytest stage uses the suite's own settings (two workers, ``--dist loadfile``).
 The table gives each stage's time and the two targets of issue 11: the cold build at
@@ -105,19 +107,30 @@ def _unit_test_files(tree: Path) -> list[str]:
                   if str(p.relative_to(tree)) not in skip)
 
 
+STAGES = ("install", "build", "notebooks", "unit tests", "browser")
+
+
 def run_stages(workdir: Path, *, install: bool = False, quick: bool = False,
-               working_tree: bool = False) -> list[Stage]:
-    """Copy the tree into ``workdir`` and time each stage there (see the module docstring)."""
+               working_tree: bool = False, only: tuple[str, ...] | None = None) -> list[Stage]:
+    """Copy the tree into ``workdir`` and time each stage there (see the module docstring).
+
+    ``only``: run just these stages, in a copy already in ``workdir`` if there is one
+    (e.g. the browser stage again on a kept build: ``--keep`` then ``--stages browser``).
+    """
     tree, logs = workdir / "tree", workdir / "logs"
-    tree.mkdir(parents=True)
-    logs.mkdir()
-    _copy_tree(tree, working_tree)
+    logs.mkdir(parents=True, exist_ok=True)
+    if not (only and tree.is_dir()):
+        tree.mkdir(parents=True)
+        _copy_tree(tree, working_tree)
+    wanted = set(only) if only else set(STAGES) - ({"notebooks", "unit tests"} if quick else set())
+    if not install and not only:
+        wanted.discard("install")
     env = {k: v for k, v in os.environ.items() if k not in ("MPLBACKEND", "VIRTUAL_ENV")}
     env["PYTHONPATH"] = str(tree)
     env["PYDEVD_DISABLE_FILE_VALIDATION"] = "1"
     python = sys.executable
     stages: list[Stage] = []
-    if install:
+    if "install" in wanted:
         venv = workdir / "venv"
         subprocess.run([python, "-m", "venv", str(venv)], check=True)
         python = str(venv / "bin" / "python")
@@ -131,28 +144,35 @@ def run_stages(workdir: Path, *, install: bool = False, quick: bool = False,
     jb = shutil.which("jupyter-book", path=str(bindir)) or "jupyter-book"
     env["PATH"] = f"{bindir}{os.pathsep}{env.get('PATH', '')}"
     pytest = [python, "-m", "pytest", "-q", "-p", "no:cacheprovider"]
-    stages.append(_run("build", [jb, "build", ".", "-W", "-n", "--keep-going"], tree, env,
-                       logs))
-    if not quick:
-        stages.append(_run("notebooks", [*pytest, "book/", *VARIANT_TESTS], tree, env, logs))
+    if "build" in wanted:
+        stages.append(_run("build", [jb, "build", ".", "-W", "-n", "--keep-going"], tree, env,
+                           logs))
+    if "notebooks" in wanted:
+        variants = [f for f in VARIANT_TESTS if (tree / f).exists()]
+        stages.append(_run("notebooks", [*pytest, "book/", *variants], tree, env, logs))
+    if "unit tests" in wanted:
         stages.append(_run("unit tests", [*pytest, *_unit_test_files(tree)], tree, env, logs))
-    browser_env = dict(env, DELTA_BOOK_PREBUILT="1")
-    browser = list(BROWSER_TESTS) if not quick else [BROWSER_TESTS[0]]
-    stages.append(_run("browser", [*pytest, *browser], tree, browser_env, logs))
+    if "browser" in wanted:
+        browser = [f for f in BROWSER_TESTS[: 1 if quick else None] if (tree / f).exists()]
+        # test_book_builds is the build stage (on a prebuilt book it has no log to check)
+        stages.append(_run("browser", [*pytest, *browser, "--deselect",
+                                       "tests/test_book.py::test_book_builds"], tree,
+                           dict(env, DELTA_BOOK_PREBUILT="1"), logs))
     return stages
 
 
-def format_table(stages: list[Stage], quick: bool = False) -> str:
+def format_table(stages: list[Stage]) -> str:
     """The stages with their times and the targets."""
     rows = [f"{'stage':<14}{'wall s':>9}{'min':>7}  result"]
     for s in stages:
         rows.append(f"{s.name:<14}{s.seconds:>9.0f}{s.seconds / 60:>7.1f}  "
                     f"{'ok' if s.ok else f'FAILED (exit {s.returncode}, see {s.log})'}")
     by = {s.name: s for s in stages}
-    build = by["build"].seconds
-    rows.append(f"cold build: {build / 60:.1f} min (target <= {COLD_BUILD_TARGET / 60:.0f} min:"
-                f" {'met' if build <= COLD_BUILD_TARGET else 'NOT met'})")
-    if not quick:
+    if "build" in by:
+        build = by["build"].seconds
+        rows.append(f"cold build: {build / 60:.1f} min (target <= {COLD_BUILD_TARGET / 60:.0f} "
+                    f"min: {'met' if build <= COLD_BUILD_TARGET else 'NOT met'})")
+    if all(n in by for n in ("build", "notebooks", "unit tests", "browser")):
         suite = sum(by[n].seconds for n in ("build", "notebooks", "unit tests", "browser"))
         rows.append(f"suite, its stages one after the other: {suite / 60:.1f} min (target <= "
                     f"{SUITE_TARGET / 60:.0f} min on 2 cores: "
@@ -174,7 +194,16 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--workdir", default=None,
                         help="where to put the copy (default: a new temporary directory)")
     parser.add_argument("--keep", action="store_true", help="keep the copy and the logs")
+    parser.add_argument("--stages", default=None,
+                        help=f"comma-separated subset of {', '.join(STAGES)} (reuses the copy "
+                             "in --workdir if there is one)")
     args = parser.parse_args(argv)
+    only = None
+    if args.stages:
+        only = tuple(x.strip() for x in args.stages.split(","))
+        unknown = set(only) - set(STAGES)
+        if unknown:
+            parser.error(f"unknown stages {sorted(unknown)}; choose from {', '.join(STAGES)}")
     workdir = Path(args.workdir) if args.workdir else Path(
         tempfile.mkdtemp(prefix="suite-stages-"))
     workdir.mkdir(parents=True, exist_ok=True)
@@ -182,8 +211,8 @@ def main(argv: list[str] | None = None) -> int:
           f"Python {platform.python_version()}, {os.cpu_count()} cores, in {workdir}")
     try:
         stages = run_stages(workdir, install=args.install, quick=args.quick,
-                            working_tree=args.working_tree)
-        print(format_table(stages, quick=args.quick))
+                            working_tree=args.working_tree, only=only)
+        print(format_table(stages))
     finally:
         if not args.keep:
             shutil.rmtree(workdir / "tree", ignore_errors=True)
