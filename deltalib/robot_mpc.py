@@ -45,6 +45,7 @@ from collections.abc import Callable
 from typing import Any
 
 import control as ct
+import daqp
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -240,6 +241,7 @@ class JointTrajectory:
         T = self.duration if duration is None else float(duration)
         if T is None:
             raise ValueError("this trajectory has no known duration: pass duration=... (s)")
+        dt = positive_float(dt, "dt", "JointTrajectory.samples", unit="s")
         t = np.arange(int(round(T / dt)) + 1) * dt
         rows = [self(tk) for tk in t]
         return (t, np.array([r[0] for r in rows]), np.array([r[1] for r in rows]),
@@ -406,8 +408,8 @@ class _LTVCore:
                  u_min: NDArray, u_max: NDArray, du_max: NDArray, relinearize_every: int,
                  linearize_at: str, options: dict[str, Any]):
         self.robot, self.dt, self.p = robot, dt, horizon
-        self.m = int(options["control_horizon"])
-        if self.m < 1 or self.m > horizon:
+        self.m = positive_int(options["control_horizon"], "control_horizon", 'RobotMPC(kind="ltv")')
+        if self.m > horizon:
             raise ValueError(f"control_horizon must be between 1 and horizon ({horizon}), got "
                              f"{self.m}")
         self.wy = float(options["output_weight"])
@@ -492,8 +494,6 @@ class _LTVCore:
                              np.tile(self.u_min - self.tau_l, self.m) - u_now])
         hi = np.concatenate([np.tile(self.du_max, self.m),
                              np.tile(self.u_max - self.tau_l, self.m) - u_now])
-        import daqp
-
         z, _, flag, _ = daqp.solve(self.H, f, self.Acon, hi, lo)
         if flag < 1:
             raise MPCSolverError(f"robot_mpc (ltv): DAQP returned exit flag {flag}",
@@ -634,7 +634,8 @@ class RobotMPC:
                              f"{linearize_at!r}")
         self.linearize_at = linearize_at
         self.options = self._mpc_options(mpc_options)
-        self.control_horizon = int(self.options["control_horizon"])
+        self.control_horizon = positive_int(self.options["control_horizon"], "control_horizon",
+                                            "RobotMPC")
         self.trajectory: JointTrajectory | None = None
         if trajectory is not None:
             self.trajectory = joint_trajectory(self.robot, trajectory, dt=self.dt)

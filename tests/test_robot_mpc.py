@@ -295,6 +295,7 @@ def test_constructor_rejects_bad_input(args, kwargs, message):
         ((ROBOT, "gravity"), {"torque_limit": "10"}, "RobotMPC: torque_limit must be"),
         ((ROBOT, "ltv"), {"relinearize_every": 1.5}, "relinearize_every must be a positive"),
         ((ROBOT, "gravity"), {"theta0": "zero"}, "RobotMPC: theta0 must be numbers"),
+        ((ROBOT, "ltv"), {"control_horizon": 2.5}, "control_horizon must be a positive integer"),
     ],
 )
 def test_constructor_rejects_wrong_types_with_type_error(args, kwargs, message):
