@@ -28,9 +28,9 @@ limits ``|tau_i| <= robot.torque_limit`` at every step, and have the interface t
 ``kind="ltv"`` (re-linearisation, a linear time-varying MPC)
     Every ``relinearize_every`` steps the robot is linearised again at rest at the
     current estimated pose (or the reference), and the prediction matrices, the QP
-    Hessian and the Kalman filter's model are rebuilt. This one is written by hand
-    (see :class:`RobotMPC`, Notes), because LinearMPC fixes its model at
-    construction.
+    Hessian and the Kalman filter's model are rebuilt. This one is composed here from
+    the MPC's parts (see :class:`RobotMPC`, Notes), because LinearMPC fixes its model
+    at construction.
 
 Every kind adds the input-disturbance model of LinearMPC (one integrator per joint
 torque) so that a constant unmodelled torque, such as the weight of an unknown
@@ -595,12 +595,21 @@ class RobotMPC:
     torque that holds it (see ``_seed_estimator``, which writes LinearMPC's state
     because it offers no public setter).
 
-    *By hand.* ``"ltv"`` uses a small condensed QP and a time-varying Kalman filter
-    written here (class ``_LTVCore``): rebuilding a whole LinearMPC every step would
-    also redo its steady-state Kalman design (a Riccati equation, about 25 ms) and
-    lose the estimator state. What it costs per step is the re-linearisation
-    (mass matrix and gravity stiffness), a 9 x 9 matrix exponential, the condensed
-    matrices, and a QP solved without reusing the Hessian's factorisation.
+    *Composed from the MPC's parts.* ``"ltv"`` (class ``_LTVCore``) rebuilds, at every
+    re-linearisation, the augmented model (:func:`deltalib.mpc.augmented_model`), the
+    condensed prediction (:func:`deltalib.mpc.prediction_matrices`) and a small QP
+    solved by DAQP; its estimator starts from the covariance of the steady-state
+    :class:`deltalib.mpc.KalmanFilter` at the design pose and then propagates the
+    covariance with the changing model (a time-varying filter, the few lines of the
+    Riccati recursion). Rebuilding a whole LinearMPC every step would also redo its
+    steady-state Kalman design (a Riccati equation, about 25 ms) and lose the
+    estimator state. What it costs per step is the re-linearisation (mass matrix and
+    gravity stiffness), a 9 x 9 matrix exponential, the condensed matrices, and a QP
+    solved without reusing the Hessian's factorisation.
+
+    *Records.* Each step's wall-clock time and disturbance estimate go to a
+    :class:`~deltalib.simulation.StepLog` (:attr:`log`), the same recorder that
+    :class:`~deltalib.simulation.Recorder` keeps around any controller.
     """
 
     def __init__(
