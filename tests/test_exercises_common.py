@@ -7,6 +7,8 @@ import inspect
 import pkgutil
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import deltalib.exercises as ex
 
@@ -139,3 +141,20 @@ def test_array_or_none_is_quiet(capsys):
     for bad in (None, "abc", [[1], [1, 2]], len):
         assert array_or_none(bad) is None
     assert capsys.readouterr().out == ""
+
+
+@settings(max_examples=50, deadline=None)
+@given(st.lists(st.floats(-1e6, 1e6), min_size=1, max_size=6),
+       st.floats(1e-6, 1e-2), st.floats(0.0, 1.0))
+def test_close_accepts_exactly_the_errors_within_its_bound(values, rtol, fraction):
+    import numpy as np
+
+    from deltalib.exercises._common import close
+
+    e = np.array(values)
+    scale = float(np.abs(e).max())
+    bound = rtol * scale
+    slack = 1e-12 * max(1.0, scale)  # rounding of e + error
+    assert close(e, e, rtol=rtol)
+    assert close(e + fraction * bound, e, rtol=rtol, atol=slack)
+    assert not close(e + 2.0 * bound + 2 * slack, e, rtol=rtol, atol=slack)
