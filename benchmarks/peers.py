@@ -304,26 +304,30 @@ class DoMPC:
             return np.asarray(self.mpc.make_step(x0), dtype=float).ravel()
 
 
-def _per_step(step: Callable, rec: PeerRecording) -> tuple[list[float], NDArray]:
-    """Call ``step(x_hat, u_prev, preview)`` on every recorded step: times and inputs."""
-    times, inputs = [], []
+def _per_step(step: Callable, rec: PeerRecording) -> tuple[list[float], list[float], NDArray]:
+    """Call ``step(x_hat, u_prev, preview)`` on every recorded step: wall and CPU times
+    of each call, and the first inputs."""
+    times, cpu, inputs = [], [], []
     for k in range(len(rec.u)):
-        t0 = time.perf_counter()
+        c0, t0 = time.process_time(), time.perf_counter()
         u = step(rec.x_hat[k], rec.u_prev[k], rec.preview[k])
         times.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
         inputs.append(np.array(u, dtype=float))
-    return times, np.array(inputs)
+    return times, cpu, np.array(inputs)
 
 
-def _fast_times(ctrl: LinearMPC, rec: PeerRecording) -> list[float]:
-    """The fast path's own step on the recorded measurements (estimator included)."""
+def _fast_times(ctrl: LinearMPC, rec: PeerRecording) -> tuple[list[float], list[float]]:
+    """The fast path's own step on the recorded measurements (estimator included): wall
+    and CPU time of each call."""
     ctrl.reset()
-    times = []
+    times, cpu = [], []
     for k in range(len(rec.u)):
-        t0 = time.perf_counter()
+        c0, t0 = time.process_time(), time.perf_counter()
         ctrl.step(rec.y[k], rec.r[k])
         times.append(time.perf_counter() - t0)
-    return times
+        cpu.append(time.process_time() - c0)
+    return times, cpu
 
 
 #: The peers, by name: what each row of the table is.
@@ -366,9 +370,11 @@ def run(n_steps: int = 120, repeats: int = 5, peers: Sequence[str] | None = None
     dict
         ``"recording"`` (:class:`PeerRecording`), ``"fast"`` (the fast path's step
         times, all repetitions), per peer ``{"times": [...], "ratios": [...],
-        "max_du0": float, "u0": ndarray}`` (``ratios``: median step time over the fast
-        path's, one per repetition), and ``"skipped"``: one line per peer that is not
-        installed.
+        "cpu_ratios": [...], "max_du0": float, "u0": ndarray}`` (``ratios``: median step
+        time over the fast path's, one per repetition, on the wall clock;
+        ``cpu_ratios`` the same on CPU time, which other jobs on a shared machine
+        disturb less for the long calls), and ``"skipped"``: one line per peer that is
+        not installed.
     """
     ctrl = fast_path(horizon)
     rec = record(ctrl, n_steps)
@@ -382,24 +388,25 @@ def run(n_steps: int = 120, repeats: int = 5, peers: Sequence[str] | None = None
         solvers[name] = _make(name, ctrl)
     out: dict = {"recording": rec, "fast": [], "skipped": skipped}
     for name in solvers:
-        out[name] = {"times": [], "ratios": [], "max_du0": 0.0, "u0": None}
+        out[name] = {"times": [], "ratios": [], "cpu_ratios": [], "max_du0": 0.0, "u0": None}
     _fast_times(ctrl, rec)  # warm up
     gc_was = gc.isenabled()
     gc.disable()
     try:
         for _ in range(repeats):
             if not solvers:  # no peer installed: the fast path alone, for its line
-                out["fast"].extend(_fast_times(ctrl, rec))
+                out["fast"].extend(_fast_times(ctrl, rec)[0])
             for name, solver in solvers.items():
                 k = n_steps if not name.startswith("do-mpc") else (do_mpc_steps or n_steps)
                 sub = PeerRecording(*(getattr(rec, f)[:k]
                                       for f in PeerRecording.__dataclass_fields__))
-                fast = _fast_times(ctrl, rec)
+                fast, fast_cpu = _fast_times(ctrl, rec)
                 out["fast"].extend(fast)
-                times, u0 = _per_step(solver.step, sub)
+                times, cpu, u0 = _per_step(solver.step, sub)
                 res = out[name]
                 res["times"].extend(times)
                 res["ratios"].append(statistics.median(times) / statistics.median(fast))
+                res["cpu_ratios"].append(statistics.median(cpu) / statistics.median(fast_cpu))
                 res["max_du0"] = max(res["max_du0"], float(np.abs(u0 - sub.u).max()))
                 res["u0"] = u0
     finally:
@@ -424,19 +431,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(f"one MPC step, paper model, p = m = {HORIZON}, |u| <= {TORQUE_LIMIT} N m, "
           f"|du| <= {dl.paper.TORQUE_RATE_LIMIT} N m; {len(res['recording'].u)} recorded "
           f"steps, {repeats} alternated repetitions")
-    print(f"{'method':<40}{'median us':>12}{'x fast path: median [min-max]':>34}"
-          f"{'max |du0| N m':>16}")
-    print(f"{'LinearMPC qp (fast path)':<40}{1e6 * statistics.median(fast):>12.1f}"
-          f"{'1':>34}{0.0:>16.2e}")
+    print(f"{'method':<40}{'median us':>11}{'x fast path [min-max]':>26}"
+          f"{'on CPU time':>24}{'max |du0| N m':>15}")
+    print(f"{'LinearMPC qp (fast path)':<40}{1e6 * statistics.median(fast):>11.1f}"
+          f"{'1':>26}{'1':>24}{0.0:>15.2e}")
     for name, label in PEERS.items():
         if name not in res:
             continue
         r = res[name]
-        ratios = r["ratios"]
-        spread = f"{statistics.median(ratios):.1f} [{min(ratios):.1f}-{max(ratios):.1f}]"
+        spread = [f"{statistics.median(v):.1f} [{min(v):.1f}-{max(v):.1f}]"
+                  for v in (r["ratios"], r["cpu_ratios"])]
         flag = "" if r["max_du0"] <= 1e-7 else "  > 1e-7"
-        print(f"{label:<40}{1e6 * statistics.median(r['times']):>12.1f}{spread:>34}"
-              f"{r['max_du0']:>16.2e}{flag}")
+        print(f"{label:<40}{1e6 * statistics.median(r['times']):>11.1f}{spread[0]:>26}"
+              f"{spread[1]:>24}{r['max_du0']:>15.2e}{flag}")
     print("max |du0|: largest difference of the first input to the fast path's over the "
           "steps; IPOPT's default tolerance (1e-8 on its scaled error) leaves about 1e-5 N m")
     return 0
