@@ -647,7 +647,7 @@ def step_stages(horizon: int = HORIZON, n_steps: int = 120, repeats: int = 50) -
     t_read: list = []
     u_fast: list = []
     u_read: list = []
-    names = ["checks, y and r into w", "estimate + QP data: one product G w",
+    names = ["checks, y and r into the buffers", "estimate, f and bounds: two products",
              "DAQP update (f, bounds)", "DAQP solve", "input, x(k+1|k), bookkeeping"]
     per: dict[str, list[float]] = {k: [] for k in names}
     clock = time.perf_counter
@@ -670,10 +670,12 @@ def step_stages(horizon: int = HORIZON, n_steps: int = 120, repeats: int = 50) -
                 if type(y) is np.ndarray and y.shape == (ctrl.ny,) and y.dtype.kind == "f":
                     buf.w_y[:] = y
                 if type(r) is np.ndarray and r.shape == (ctrl.ny,) and r.dtype.kind == "f":
-                    buf.w_r2[:] = r
-                _ = math.isfinite(buf.w.dot(buf.w))
+                    buf.t_r[:] = r
+                    buf.held = True
+                _ = math.isfinite(buf.w.dot(buf.w) + buf.t_r.dot(buf.t_r))
                 t1 = clock()
-                np.dot(fast.G, buf.w, out=buf.out)
+                np.dot(fast.S, buf.w, out=buf.X0)
+                np.dot(fast.G_t, buf.t, out=buf.ft)
                 t2 = clock()
                 fast.solver.model.update(f=buf.f, bupper=buf.hi, blower=buf.lo)
                 t3 = clock()
@@ -759,7 +761,7 @@ def condensed_flops(horizon: int, control_horizon: int | None = None, nx: int = 
 
 def horizon_scaling(horizons: Sequence[int] = (5, 10, 20, 30, 40, 60, 100), *,
                     n_steps: int = 60, repeats: int = 20, cvxpy_repeats: int = 1,
-                    sparse: bool = True) -> dict:
+                    sparse: bool = True, cvxpy_max_horizon: int | None = None) -> dict:
     """Median step time against the horizon (``m = p``) for the fast path, the floor, the
     cvxpy path and (optionally) the sparse cvxpy problem.
 
@@ -768,7 +770,10 @@ def horizon_scaling(horizons: Sequence[int] = (5, 10, 20, 30, 40, 60, 100), *,
     of the textbook condensing in the moves, which grows with the unstable mode over the
     horizon (NaN where that Hessian is numerically singular). An entry that still fails
     is NaN, and ``"condensed failure"`` says why. The sparse problem, whose matrices hold
-    ``A`` and not its powers, is timed at every horizon.
+    ``A`` and not its powers, is timed at every horizon. The condensed cvxpy path (dense
+    matrices of size ``p n_u``) takes seconds per step at ``p = 200``: beyond
+    ``cvxpy_max_horizon`` it is not timed (NaN), and neither is its agreement checked
+    (the tests check it up to ``p = 200``).
 
     Returns
     -------
@@ -788,12 +793,14 @@ def horizon_scaling(horizons: Sequence[int] = (5, 10, 20, 30, 40, 60, 100), *,
         try:
             rec = record_closed_loop(p, n_steps)
             fast, floor = _fast_and_floor(rec, p, repeats)
-            ccv = make_controller(p, backend="cvxpy")
-            t, u = time_calls(ccv.step, list(zip(rec.y, rec.r, strict=True)), cvxpy_repeats,
-                              setup=ccv.reset)
             eig = np.linalg.eigvalsh(make_controller(p).hessian)
-            values = (fast.median, floor.median, float(np.median(t)),
-                      float(np.abs(np.array(u) - rec.u).max()), float(eig[-1] / eig[0]), "")
+            t_cvx, du0 = math.nan, math.nan
+            if cvxpy_max_horizon is None or p <= cvxpy_max_horizon:
+                ccv = make_controller(p, backend="cvxpy")
+                t, u = time_calls(ccv.step, list(zip(rec.y, rec.r, strict=True)),
+                                  cvxpy_repeats, setup=ccv.reset)
+                t_cvx, du0 = float(np.median(t)), float(np.abs(np.array(u) - rec.u).max())
+            values = (fast.median, floor.median, t_cvx, du0, float(eig[-1] / eig[0]), "")
         except (ValueError, RuntimeError) as exc:  # singular Hessian, DAQP iteration limit
             rec = None
             values = (math.nan,) * 5 + (str(exc).split(";")[0],)

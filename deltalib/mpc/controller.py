@@ -607,11 +607,10 @@ class LinearMPC:
         """
         if self._solution is None and self._raw is not None:
             buf, z, status = self._raw
-            fast = self._fast
             x_hat = buf.X0[: self.nx].copy()
-            R = buf.w[fast.slices[3]].copy()
+            R = self._fast.reference(buf).ravel()
             self._solution = self._make_solution(x_hat, buf.w_u.copy(), np.array(z),
-                                                 R - fast.r_nominal, status, "DAQP")
+                                                 R - self._fast.r_nominal, status, "DAQP")
         return self._solution
 
     def _make_solution(self, x_hat, u_prev, z, rvec, status, solver) -> MPCSolution:
@@ -734,12 +733,15 @@ class LinearMPC:
         else:
             buf.w_y[:] = self._checked_y(y)
         if type(r) is np.ndarray and r.shape == self._yshape and r.dtype.kind == "f":
-            buf.w_r2[:] = r  # held over the horizon
+            buf.t_r[:] = r  # held over the horizon
+            buf.held = True
         else:
             self._checked_y(y)  # report a bad y before a bad r, as the readable step
-            buf.w_r2[:] = self.reference_preview(r)
-        w = buf.w
-        if not math.isfinite(w.dot(w)):  # a NaN or inf somewhere: say which (or overflow)
+            buf.R[:] = self.reference_preview(r)
+            buf.t_r[:] = buf.R[-1]
+            buf.held = False
+        w, tr = buf.w, buf.t_r
+        if not math.isfinite(w.dot(w) + tr.dot(tr)):  # a NaN or inf: say which (or overflow)
             self._checked_y(y)
             self.reference_preview(r)
         u, z, status = fast.step()

@@ -1,21 +1,26 @@
 """The fast path of :class:`~deltalib.mpc.LinearMPC`: one step in a handful of operations.
 
-Everything a step computes before the solver is affine in
-``w = [x(k|k-1); y(k); u(k-1); vec(R); 1]`` (``y`` and ``R`` in absolute units; the
-nominal point is folded into the constant column): the filtered estimate
-``x(k|k) = (I - M C) x(k|k-1) + M y``, the linear term ``f`` of the QP and its bounds
-(see :class:`~deltalib.mpc.formulation.CondensedQP`). So one matrix ``G``, composed once,
-gives all of them in one matrix-vector product into a preallocated buffer:
+Everything a step computes before the solver is affine in the measurement, the last
+input and the reference, so it is a few matrix-vector products with matrices composed
+once, into preallocated buffers:
 
-``[f; x(k|k); u(k-1); lower; upper] = G w``
+1. the filtered estimate and the last input, ``X0 = [x(k|k); u(k-1)] = S w`` with
+   ``w = [x(k|k-1); y(k); u(k-1); 1]`` (``x(k|k) = (I - M C) x(k|k-1) + M y``);
+2. in one product on ``t = [X0; r; 1]``, the linear term of the QP, ``f = F_held t``,
+   when the reference is held over the horizon (the usual case: the reference's ``p``
+   rows collapse into ``ny`` columns composed once), and every bound of the QP,
+   ``[lower; upper] = G_b t``: the limits depend on the estimate and the last input,
+   and the terminal constraint on the last reference row only (rows of constant
+   ``-inf``/``inf`` bounds come out of the same product);
+3. with a reference preview, ``f = F [X0; vec(R); 1]`` instead.
 
-(rows of constant ``-inf``/``inf`` bounds come out of the same product). DAQP then
-solves, warm started. After it, ``x(k+1|k) = [A B] [x(k|k); u(k)]`` is written straight
-into the ``w`` of the next step. There are two sets of buffers, used in turn, so that the
-last plan (:attr:`~deltalib.mpc.LinearMPC.last_solution`) can be assembled from the last
-step's buffers, only when someone asks for it.
+DAQP then solves, warm started. After it, ``x(k+1|k) = [A B] [x(k|k); u(k)]`` is written
+straight into the ``w`` of the next step. There are two sets of buffers, used in turn,
+so that the last plan (:attr:`~deltalib.mpc.LinearMPC.last_solution`) can be assembled
+from the last step's buffers only when someone asks for it.
 
-The readable version of the same computation is :meth:`DAQPBackend.solve
+The nominal point (``y`` and ``R`` arrive in absolute units) is folded into the constant
+columns. The readable version of the same computation is :meth:`DAQPBackend.solve
 <deltalib.mpc.backends.DAQPBackend.solve>` after the estimator's ``update``; the tests
 check that both give the same inputs.
 """
@@ -34,8 +39,8 @@ __all__ = ["FastPath"]
 class _Buffers:
     """One set of preallocated arrays of the fast path."""
 
-    __slots__ = ("w", "out", "w_x", "w_y", "w_u", "w_r2", "f", "X0", "X0_u", "lo", "hi",
-                 "other")
+    __slots__ = ("w", "w_x", "w_y", "w_u", "t", "X0", "X0_u", "t_r", "s", "R", "held", "ft",
+                 "f", "bounds", "lo", "hi", "other")
 
 
 class FastPath:
@@ -52,61 +57,101 @@ class FastPath:
     y_nominal : ndarray, shape (ny,)
         The nominal output (``y`` and ``R`` arrive in absolute units).
     solver : DAQPBackend
+
+    Attributes
+    ----------
+    S : ndarray
+        ``X0 = S w``.
+    F_held, F : ndarray
+        The linear term's maps for a held reference and for a preview.
+    G_bounds : ndarray
+        ``[lower; upper] = G_bounds [X0; r(k+p); 1]`` (simple bounds, then rows).
+    G_t : ndarray
+        ``[F_held; G_bounds]``: both in one product.
+    gain : ndarray, shape (nu, nx + nu)
+        The pre-stabilising gain: ``du(k) = z[:nu] - gain @ X0``.
+    AB : ndarray
+        ``[A B]`` of the time update.
+    buf : the current buffers (``w``, ``t = [X0; r(k+p); 1]``, ``s``, ``f``, ``lo``, ``hi``)
     """
 
     def __init__(self, qp: CondensedQP, filter_gain: NDArray, A: NDArray, B: NDArray,
                  C: NDArray, y_nominal: NDArray, solver: DAQPBackend):
         self.qp, self.solver = qp, solver
-        nx, ny = C.shape[1], C.shape[0]
-        nu = B.shape[1]
+        nx, ny, nu = C.shape[1], C.shape[0], B.shape[1]
         p = qp.prediction.Y_x.shape[0] // ny
         n, nz = nx + nu, qp.nz
-        nw = nx + ny + nu + p * ny + 1
-        cx, cy = slice(0, nx), slice(nx, nx + ny)
-        cu, cr = slice(nx + ny, nx + ny + nu), slice(nx + ny + nu, nw - 1)
-        self.slices = (cx, cy, cu, cr)
-        # s = S w: x(k|k) = Kx x(k|k-1) + M (y - y_nom); u(k-1); R - r_nom; 1
-        r_nom = np.tile(y_nominal, p)
-        S = np.zeros((n + p * ny + 1, nw))
-        S[:nx, cx] = np.eye(nx) - filter_gain @ C
-        S[:nx, cy] = filter_gain
+        self.dims = (nx, ny, nu, p)
+        # 1. X0 = S w, w = [x(k|k-1); y; u(k-1); 1]
+        S = np.zeros((n, nx + ny + nu + 1))
+        S[:nx, :nx] = np.eye(nx) - filter_gain @ C
+        S[:nx, nx:nx + ny] = filter_gain
         S[:nx, -1] = -filter_gain @ y_nominal
-        S[nx:n, cu] = np.eye(nu)
-        S[n:n + p * ny, cr] = np.eye(p * ny)
-        S[n:n + p * ny, -1] = -r_nom
-        S[-1, -1] = 1.0
-        self.r_nominal = r_nom
-        ncon = qp.A_con.shape[0]
-        n2, nl = qp.n_two, qp.n_lower
-        lo_rows = np.zeros((nz + ncon, nw))
-        hi_rows = np.zeros((nz + ncon, nw))
-        lo_rows[:nz, -1], hi_rows[:nz, -1] = qp.z_lower, qp.z_upper
-        lo_rows[nz:nz + n2 + nl] = qp.L @ S
-        lo_rows[nz + n2 + nl:, -1] = -np.inf
-        hi_rows[nz:nz + n2] = (qp.U @ S)[:n2]
-        hi_rows[nz + n2:nz + n2 + nl, -1] = np.inf
-        hi_rows[nz + n2 + nl:] = (qp.U @ S)[n2:]
-        self.G = np.vstack([qp.F @ S, S[:n], lo_rows, hi_rows])
-        self.gain = qp.prediction.gain  # du(k) = z[:nu] - gain @ X0
+        S[nx:, nx + ny:nx + ny + nu] = np.eye(nu)
+        self.S = S
+        # 2. f on [X0; vec(R); 1] and, with the reference held, on [X0; r; 1]
+        self.r_nominal = r_nom = np.tile(y_nominal, p)
+        cr = slice(n, n + p * ny)
+        F = qp.F.copy()
+        F[:, -1] -= qp.F[:, cr] @ r_nom
+        self.F = F
+        self.F_held = np.hstack([F[:, :n], F[:, cr] @ np.tile(np.eye(ny), (p, 1)),
+                                 F[:, -1:]])
+        # 3. the bounds on [X0; r(k+p); 1]
+        self.G_bounds = self._bound_rows(qp, n, p, ny, y_nominal)
+        # f (held reference) and the bounds act on the same vector: one product
+        self.G_t = np.vstack([self.F_held, self.G_bounds])
+        self.gain = qp.prediction.gain
         self.prestabilised = bool(np.any(self.gain))
         self.AB = np.hstack([A, B])
         self.nu, self.nx, self.nz = nu, nx, nz
-        self.bufs = [self._buffers(nw, n, nz, ncon, p, ny, cx, cy, cu, cr) for _ in range(2)]
+        self.bufs = [self._buffers() for _ in range(2)]
         self.bufs[0].other, self.bufs[1].other = self.bufs[1], self.bufs[0]
         self.buf = self.bufs[0]
 
-    def _buffers(self, nw, n, nz, ncon, p, ny, cx, cy, cu, cr) -> _Buffers:
+    @staticmethod
+    def _bound_rows(qp: CondensedQP, n: int, p: int, ny: int, y_nominal: NDArray) -> NDArray:
+        """``[lower; upper]`` of DAQP (simple bounds, then rows) on ``[X0; r(k+p); 1]``."""
+        last = slice(n + (p - 1) * ny, n + p * ny)
+        earlier = slice(n, n + (p - 1) * ny)
+        if np.any(qp.L[:, earlier]) or np.any(qp.U[:, earlier]):  # pragma: no cover
+            raise RuntimeError("FastPath: a bound depends on reference rows before r(k+p)")
+
+        def on_t(M):
+            out = np.hstack([M[:, :n], M[:, last], M[:, -1:]])
+            out[:, -1] += M[:, last] @ (-y_nominal)
+            return out
+
+        nz, ncon = qp.nz, qp.A_con.shape[0]
+        n2, nl = qp.n_two, qp.n_lower
+        lo = np.zeros((nz + ncon, n + ny + 1))
+        hi = np.zeros((nz + ncon, n + ny + 1))
+        lo[:nz, -1], hi[:nz, -1] = qp.z_lower, qp.z_upper
+        lo[nz:nz + n2 + nl] = on_t(qp.L)
+        lo[nz + n2 + nl:, -1] = -np.inf
+        U = on_t(qp.U)
+        hi[nz:nz + n2] = U[:n2]
+        hi[nz + n2:nz + n2 + nl, -1] = np.inf
+        hi[nz + n2 + nl:] = U[n2:]
+        return np.vstack([lo, hi])
+
+    def _buffers(self) -> _Buffers:
+        nx, ny, nu, p = self.dims
+        n, nb = nx + nu, self.G_bounds.shape[0] // 2
         b = _Buffers()
-        b.w = np.zeros(nw)
+        b.w = np.zeros(nx + ny + nu + 1)
         b.w[-1] = 1.0
-        b.out = np.zeros(self.G.shape[0])
-        b.w_x, b.w_y, b.w_u = b.w[cx], b.w[cy], b.w[cu]
-        b.w_r2 = b.w[cr].reshape(p, ny)
-        b.f = b.out[:nz]
-        b.X0 = b.out[nz:nz + n]  # [x(k|k); u(k-1)], then u(k) in place after the solve
-        b.X0_u = b.out[nz + self.nx:nz + n]
-        b.lo = b.out[nz + n:nz + n + nz + ncon]
-        b.hi = b.out[nz + n + nz + ncon:]
+        b.w_x, b.w_y, b.w_u = b.w[:nx], b.w[nx:nx + ny], b.w[nx + ny:nx + ny + nu]
+        b.t = np.zeros(n + ny + 1)
+        b.t[-1] = 1.0
+        b.X0, b.X0_u, b.t_r = b.t[:n], b.t[nx:n], b.t[n:n + ny]
+        b.s = np.zeros(n + p * ny + 1)
+        b.s[-1] = 1.0
+        b.R = b.s[n:n + p * ny].reshape(p, ny)
+        b.held = True
+        b.ft = np.zeros(self.nz + 2 * nb)  # [f; lower; upper]
+        b.f, b.bounds = b.ft[: self.nz], b.ft[self.nz:]
+        b.lo, b.hi = b.bounds[:nb], b.bounds[nb:]
         return b
 
     def reset(self, x_pred: NDArray, u_prev: NDArray) -> None:
@@ -119,14 +164,24 @@ class FastPath:
         self.buf.w_u[:] = u_prev
         self.solver.reset()
 
-    def step(self) -> tuple[NDArray, NDArray, str]:
-        """One step from the ``y`` and ``R`` already written into ``buf.w``.
+    def reference(self, buf: _Buffers) -> NDArray[np.float64]:
+        """The reference rows ``r(k+1..k+p)`` (absolute) that ``buf`` was stepped with."""
+        return np.tile(buf.t_r, (self.dims[3], 1)) if buf.held else buf.R.copy()
 
-        Returns the input ``u(k)`` (deviation from nominal; a view, copy it to keep),
-        the solution ``z`` and the solver's status.
+    def step(self) -> tuple[NDArray, NDArray, str]:
+        """One step from the ``y`` and the reference already written into ``buf``.
+
+        The caller writes ``y`` into ``buf.w_y`` and either a held reference into
+        ``buf.t_r`` (``buf.held = True``) or the preview into ``buf.R`` and its last row
+        into ``buf.t_r`` (``buf.held = False``). Returns the input ``u(k)`` (deviation
+        from nominal; a view, copy it to keep), the solution ``z`` and the status.
         """
         b = self.buf
-        np.dot(self.G, b.w, out=b.out)
+        np.dot(self.S, b.w, out=b.X0)  # [x(k|k); u(k-1)]
+        np.dot(self.G_t, b.t, out=b.ft)  # f (for a held reference) and every bound
+        if not b.held:  # a preview: f takes every reference row
+            b.s[: b.X0.size] = b.X0
+            np.dot(self.F, b.s, out=b.f)
         z, status = self.solver.solve_bounds(b.f, b.lo, b.hi)
         u = b.X0_u
         if self.prestabilised:

@@ -13,12 +13,12 @@ Two modules, one direction of import:
 
 from .model import (
     COORDINATES,
-    MechanicalBlocks,
-    RoundingStudy,
     A,
     B,
     C,
     D,
+    MechanicalBlocks,
+    RoundingStudy,
     implied_inertia,
     implied_stiffness,
     joint_coordinate_transform,
