@@ -39,8 +39,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--repeats", type=int, default=None,
                         help="repetitions of the 120-step sequence (fast path, floor)")
     parser.add_argument("--horizons", type=int, nargs="*", default=None,
-                        help="horizons for the scaling (default 5 10 20 30 40 60 100; the"
-                             " condensed QP of the unstable paper model fails beyond about 40)")
+                        help="horizons for the scaling (default 5 10 20 40 60 100 200; the"
+                             " condensed cvxpy path is timed up to 60)")
     parser.add_argument("--plot", default="benchmarks/results/horizon_scaling.png",
                         help="where to save the scaling plot ('' for none)")
     args = parser.parse_args(argv)
@@ -60,17 +60,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     for k, v in stages.items():
         print(f"  {k:40s} {v * 1e6:8.2f}" if "max" not in k else f"  {k:40s} {v:8.1e}")
     print()
-    horizons = args.horizons or ([5, 10, 20, 40] if quick else [5, 10, 20, 30, 40, 60, 100])
-    sc = horizon_scaling(horizons, repeats=5 if quick else 20, sparse=True)
+    horizons = args.horizons or ([5, 20, 60, 200] if quick else [5, 10, 20, 40, 60, 100, 200])
+    sc = horizon_scaling(horizons, repeats=5 if quick else 20, sparse=True,
+                         cvxpy_max_horizon=40 if quick else 60)
     print("horizon scaling (median us per step):")
     names = [k for k in sc if k in TIMED_METHODS]
     print("  p    " + "  ".join(f"{n[:22]:>22s}" for n in names)
-          + "   max|du0| qp-cvxpy   cond(H)")
+          + "   max|du0| qp-cvxpy   cond(H)  plain cond(H)   fast/floor")
     for i, p in enumerate(sc["horizons"]):
         failure = sc["condensed failure"][i]
         print(f"  {p:<4d} " + "  ".join(f"{sc[n][i] * 1e6:22.1f}" for n in names)
               + f"   {sc['max |du0| qp vs cvxpy'][i]:17.1e}"
               + f"   {sc['Hessian condition number'][i]:.1e}"
+              + f"   {sc['plain Hessian condition number'][i]:13.1e}"
+              + f"   {sc['fast path (qp)'][i] / sc['floor (bare DAQP)'][i]:10.2f}"
               + (f"   condensed: {failure}" if failure else ""))
     if args.plot:
         import matplotlib
