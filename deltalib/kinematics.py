@@ -16,7 +16,7 @@ that code costs its fixed per-call overhead (some 60 NumPy calls of about 1 us e
 60-90 us for ``fk`` or ``jacobian``, against some 200 floating-point operations), and a
 1 kHz simulation asks for single poses thousands of times per second. So :func:`fk` and
 :func:`jacobian` give a pose of shape (3,) to a hand-written path on Python floats and
-:mod:`math` (``_kinematics_one``: the same formulas, line for line; about 2 and 5 us).
+:mod:`math` (``_kinematics_one``: the same formulas, line for line; about 3 and 6 us).
 Whatever that path doubts (a pose with no solution or near one, near a parallel
 singularity, input that is not three finite numbers) goes to the batched code, which
 answers or raises: the results agree to round-off (tested to 1e-12) and the errors are
