@@ -36,6 +36,7 @@ parts:
     numbered: true
     chapters:
       - file: book/16_mpc_as_linear_controller
+      - file: book/17_stability_with_constraints
       - file: book/18_estimator
   - caption: Appendices
     chapters:
