@@ -14,6 +14,8 @@ The modules, in the order chapters 10-12 and 16-18 teach them:
 * :mod:`~deltalib.mpc.robustness`: loop-at-a-time loops, disk margins and input
   delays of that linear loop;
 * :mod:`~deltalib.mpc.terminal_set`: maximal admissible sets (terminal constraints).
+* :mod:`~deltalib.mpc.stability`: closed-loop runs, regions of attraction and the
+  soft limits' multipliers (chapter 17).
 """
 
 from .controller import LinearMPC
@@ -36,6 +38,13 @@ from .robustness import (
     with_input_delay,
 )
 from .solution import MPCSolution, MPCSolverError
+from .stability import ClosedLoopRun as ClosedLoopRun  # documented in .stability
+from .stability import RegionOfAttraction as RegionOfAttraction
+from .stability import feasible as feasible
+from .stability import grid_states as grid_states
+from .stability import nominal_run as nominal_run
+from .stability import region_of_attraction as region_of_attraction
+from .stability import soft_limit_multiplier as soft_limit_multiplier
 from .terminal_set import (
     AdmissibleSet,
     chebyshev_center,

@@ -395,7 +395,8 @@ def soft_limit_multiplier(mpc: LinearMPC) -> float:
     Parameters
     ----------
     mpc : LinearMPC
-        A controller with ``backend="cvxpy"`` and output limits, after a :meth:`step`.
+        A controller with ``backend="cvxpy"`` and output limits, after a step
+        (``mpc.step(y, r)``).
 
     Returns
     -------
