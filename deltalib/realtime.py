@@ -977,7 +977,20 @@ def nonlinear_loop(duration: float = 0.5, *, integrator: str = "rk4", dt: float 
         spent[1] += 1
         return dx
 
-    plant.dynamics = timed_dynamics  # an instance attribute: simulate calls this one
+    fixed_step = getattr(plant, "fixed_step", None)
+    if fixed_step is not None:  # simulate integrates with the plant's own float RK
+        stages = {"rk4": 4, "rk2": 2}
+
+        def timed_fixed_step(method, t, x, u, h, n):
+            t0 = time.perf_counter()
+            x_next = fixed_step(method, t, x, u, h, n)
+            spent[0] += time.perf_counter() - t0
+            spent[1] += stages.get(method, 0) * n
+            return x_next
+
+        plant.fixed_step = timed_fixed_step  # the dynamics stay the plant's own
+    else:
+        plant.dynamics = timed_dynamics  # an instance attribute: simulate calls this one
     t0 = time.perf_counter()
     res = simulate(plant, ctrl, _TableReference(table, dt), duration,
                    x0=np.r_[theta0, np.zeros(3)], integrator=integrator)

@@ -850,8 +850,9 @@ class RobotMPC:
                   + gravity_torque(self.robot, yv) - gravity_torque(self.robot, th_r))
             u = ff + self.mpc.step(e, np.zeros(3))
         self._started = True
-        clipped = np.clip(u, self.u_min, self.u_max)
-        if np.any(np.abs(clipped - u) > 1e-9 * self.torque_limit):
+        clipped = np.minimum(np.maximum(u, self.u_min), self.u_max)  # np.clip: 3x slower
+        d1, d2, d3 = (clipped - u).tolist()
+        if max(abs(d1), abs(d2), abs(d3)) > 1e-9 * self.torque_limit:
             self.saturated_steps += 1
         self.last_feedforward = ff
         self._k += 1

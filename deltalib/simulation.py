@@ -421,12 +421,45 @@ def _reference_for_step(ref: Callable[[float], NDArray] | NDArray, rk: NDArray, 
     return rstep
 
 
+class _Preview:
+    """The preview ``r(t[k+1]), ..., r(t[k+p])`` at the sample times ``t[j] = j dt``.
+
+    Each sample time is evaluated (and checked) once per run, not ``p`` times: the rows
+    are kept in a ring, stored twice so that the ``p`` rows of any step are contiguous.
+    """
+
+    def __init__(self, ref: Callable[[float], NDArray], dt: float, ny: int, horizon: int):
+        self.ref, self.dt, self.ny, self.p = ref, dt, ny, horizon
+        self.ring = np.empty((2 * horizon, ny))
+        for j in range(1, horizon + 1):
+            self._put(j)
+
+    def _put(self, j: int) -> None:
+        row = _at(self.ref, j * self.dt, self.ny, "reference")
+        i = j % self.p
+        self.ring[i] = self.ring[i + self.p] = row
+
+    def at(self, k: int) -> NDArray:
+        """The preview of step ``k`` (steps come in order, 0, 1, 2, ...)."""
+        if k:
+            self._put(k + self.p)
+        s0 = (k + 1) % self.p
+        return self.ring[s0:s0 + self.p].copy()
+
+
 # ------------------------------------------------------------------ the plant
 def _fixed_step(plant: ct.NonlinearIOSystem, method: str, t0: float, x: NDArray,
                 v: NDArray, h: float, n: int) -> NDArray:
     """``n`` explicit Runge-Kutta steps of length ``h`` with the input ``v`` held:
     the classical fourth-order method (``"rk4"``) or the second-order midpoint method
     (``"rk2"``)."""
+    # a plant may offer the same arithmetic faster (deltalib's robot does it on floats);
+    # not when its dynamics were replaced on the instance (e.g. wrapped to be timed)
+    own = None if "dynamics" in vars(plant) else getattr(plant, "fixed_step", None)
+    if own is not None:
+        x_next = own(method, t0, x, v, h, n)
+        if x_next is not None:
+            return x_next
     f = plant.dynamics
     t = t0
     for _ in range(n):
@@ -491,7 +524,7 @@ class _SampledPlant:
                     f" {sol.message}"
                 )
             x = sol.y[:, -1]
-        if not np.all(np.isfinite(x)):
+        if not math.isfinite(float(x.sum())) and not np.all(np.isfinite(x)):  # 2 us less
             raise RuntimeError(f"simulate: the plant state became non-finite at t={t_next:g} s")
         return x
 
@@ -616,12 +649,14 @@ def _loop(controller: Any, sampled: _SampledPlant, ref: Any, dist: Any, x: NDArr
     nu = sampled.plant.ninputs
     Y, U, R, X, D = (np.zeros((n, k)) for k in (ny, nu, ny, nx, nu))
     u_held = np.zeros(nu)  # for an output with feedthrough before the first move
+    ring = _Preview(ref, dt, ny, horizon) if callable(ref) and preview and horizon > 1 else None
     for k in range(n):
         tk = t[k]
         dk = _at(dist, tk, nu, "input_disturbance")
         yk = sampled.output(tk, x, u_held + dk)
         rk = _at(ref, tk, ny, "reference")
-        rstep = _reference_for_step(ref, rk, tk, dt, ny, horizon, preview)
+        rstep = (ring.at(k) if ring is not None
+                 else _reference_for_step(ref, rk, tk, dt, ny, horizon, preview))
         uk = _controller_input(controller, yk, rstep, nu, tk)
         X[k], Y[k], U[k], R[k], D[k] = x, yk, uk, rk, dk
         u_held = uk
