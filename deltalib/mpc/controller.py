@@ -471,7 +471,9 @@ class LinearMPC:
     last_solution : MPCSolution or None
         The plan of the last :meth:`step`.
 
-    See the module :mod:`deltalib.mpc.controller` for the notes on the estimator, the
+    Notes
+    -----
+    The module :mod:`deltalib.mpc.controller` has the notes on the estimator, the
     disturbance models, the terminal cost and constraint, and speed.
     """
 
@@ -627,7 +629,7 @@ class LinearMPC:
     def unconstrained_controller(self) -> ct.StateSpace:
         """This MPC as a linear controller, valid while no limit is active.
 
-        See :func:`deltalib.mpc.linear_controller.unconstrained_controller`: a discrete
+        See :func:`deltalib.mpc.unconstrained_controller`: a discrete
         :class:`control.StateSpace` from ``[y; r]`` to ``u`` (deviations from the nominal
         point, the reference held over the preview) that reproduces :meth:`step` from
         :meth:`reset` while no limit is active.
