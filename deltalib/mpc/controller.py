@@ -629,10 +629,8 @@ class LinearMPC:
     def unconstrained_controller(self) -> ct.StateSpace:
         """This MPC as a linear controller, valid while no limit is active.
 
-        See :func:`deltalib.mpc.unconstrained_controller`: a discrete
-        :class:`control.StateSpace` from ``[y; r]`` to ``u`` (deviations from the nominal
-        point, the reference held over the preview) that reproduces :meth:`step` from
-        :meth:`reset` while no limit is active.
+        See :func:`deltalib.mpc.unconstrained_controller`: a discrete StateSpace from
+        ``[y; r]`` to ``u`` that reproduces :meth:`step` from :meth:`reset`.
 
         Returns
         -------
