@@ -43,12 +43,22 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import control as ct
+import control.optimal as opt
+import cvxpy as cp
+import daqp
 import numpy as np
 from numpy.typing import NDArray
+from scipy.optimize import LinearConstraint
 
+from .dynamics import nonlinear_plant
+from .kinematics import fk
+from .linear import linearize, operating_point
 from .mpc import LinearMPC, MPCSolution
 from .mpc.backends import DAQPBackend
 from .paper import DT, SCENARIOS, TORQUE_RATE_LIMIT, controller, paper_model
+from .robot_mpc import robot_controller
+from .simulation import simulate
+from .trajectory import joint_reference, pick_and_place
 
 __all__ = [
     "CLARABEL_OPTIONS", "HORIZON", "TORQUE_LIMIT", "BareQP", "CvxpyParameterProblem",
@@ -203,8 +213,6 @@ class BareQP:
     """
 
     def __init__(self, ctrl: LinearMPC, f: NDArray, lo: NDArray, hi: NDArray):
-        import daqp
-
         self.nz = ctrl.nz
         self.nu = ctrl.nu
         self.model = daqp.Model()
@@ -226,8 +234,6 @@ class BareQP:
 
 def _cvxpy_condensed(ctrl: LinearMPC, x_hat, u_prev, ref):
     """The condensed QP in cvxpy (constants or Parameters), written as in the book."""
-    import cvxpy as cp
-
     pm = ctrl.prediction
     nu, m = ctrl.nu, ctrl.control_horizon
     du = cp.Variable(m * nu)
@@ -248,8 +254,6 @@ def cvxpy_rebuilt_step(ctrl: LinearMPC, x_hat: NDArray, u_prev: NDArray,
 
     Returns the first input ``u(k) = u(k-1) + du(k)``.
     """
-    import cvxpy as cp
-
     prob, du = _cvxpy_condensed(ctrl, x_hat, u_prev, rvec)
     prob.solve(solver=cp.CLARABEL, **CLARABEL_OPTIONS)
     return u_prev + du.value[: ctrl.nu]
@@ -265,8 +269,6 @@ class CvxpyParameterProblem:
     """
 
     def __init__(self, ctrl: LinearMPC):
-        import cvxpy as cp
-
         self.nu = ctrl.nu
         self.x_hat = cp.Parameter(ctrl.nx)
         self.u_prev = cp.Parameter(ctrl.nu)
@@ -276,8 +278,6 @@ class CvxpyParameterProblem:
 
     def step(self, x_hat: NDArray, u_prev: NDArray, rvec: NDArray) -> NDArray:
         """Set the Parameters, solve, return the first input."""
-        import cvxpy as cp
-
         self.x_hat.value, self.u_prev.value, self.ref.value = x_hat, u_prev, rvec
         self.problem.solve(solver=cp.CLARABEL, **CLARABEL_OPTIONS)
         return u_prev + self.du.value[: self.nu]
@@ -304,8 +304,6 @@ def sparse_cvxpy_problem(ctrl: LinearMPC,
     CvxpyParameterProblem
         With ``problem`` replaced by the sparse one (same ``step``).
     """
-    import cvxpy as cp
-
     obj = CvxpyParameterProblem.__new__(CvxpyParameterProblem)
     if horizon is None:
         p, m = ctrl.horizon, ctrl.control_horizon
@@ -348,9 +346,6 @@ def python_control_step(ctrl: LinearMPC, x_hat: NDArray, u_prev: NDArray,
     constant reference ``r``. Returns the first input (and, with ``return_result``, the
     ``OptimalControlResult``, whose ``success`` says whether SLSQP converged).
     """
-    import control.optimal as opt
-    from scipy.optimize import LinearConstraint
-
     A, B, C = ctrl.A, ctrl.B, ctrl.C
     nx, nu, ny, p = ctrl.nx, ctrl.nu, ctrl.ny, ctrl.horizon
     Axi = np.block([[A, B], [np.zeros((nu, nx)), np.eye(nu)]])
@@ -715,8 +710,6 @@ def warm_vs_cold(horizon: int = HORIZON, n_steps: int = 120, repeats: int = 5) -
         ``"warm"``, ``"cold"``: median time per step in s; ``"warm_iterations"``,
         ``"cold_iterations"``: mean DAQP iterations per step.
     """
-    import daqp
-
     rec = record_closed_loop(horizon, n_steps)
     ctrl = make_controller(horizon)
     qp = BareQP(ctrl, rec.f[0], rec.lo[0], rec.hi[0])
@@ -898,6 +891,48 @@ class _Timed:
         self.ctrl.reset()
 
 
+def _loop_controller(rb, kind, dt, horizon, theta0):
+    """The controller of :func:`nonlinear_loop`, its inner LinearMPC and a description."""
+    if kind is not None:
+        inner = robot_controller(rb, kind=kind, dt=dt, horizon=horizon, theta0=theta0)
+        return inner, inner.mpc, f"robot_mpc.robot_controller(kind={kind!r}, horizon={horizon})"
+    op = operating_point(rb, theta=theta0)
+    mpc = LinearMPC(linearize(rb, op), dt, horizon=horizon, control_horizon=horizon,
+                    output_weight=np.degrees(1.0), rate_weight=0.1, u_min=-rb.torque_limit,
+                    u_max=rb.torque_limit, u_nominal=op.tau, y_nominal=op.theta,
+                    disturbance_model="input", measurement_variance=1e-4)
+    return mpc, mpc, f"LinearMPC on the linearisation at 30 deg (horizon {horizon})"
+
+
+def _timed_plant(rb, spent: list):
+    """The robot as a plant whose integration time is added to ``spent`` = [s, calls]."""
+    plant = nonlinear_plant(rb)
+    dynamics = plant.dynamics
+
+    def timed_dynamics(t, x, u, params=None):  # count the plant's share of the wall time
+        t0 = time.perf_counter()
+        dx = dynamics(t, x, u)
+        spent[0] += time.perf_counter() - t0
+        spent[1] += 1
+        return dx
+
+    fixed_step = getattr(plant, "fixed_step", None)
+    if fixed_step is not None:  # simulate integrates with the plant's own float RK
+        stages = {"rk4": 4, "rk2": 2}
+
+        def timed_fixed_step(method, t, x, u, h, n):
+            t0 = time.perf_counter()
+            x_next = fixed_step(method, t, x, u, h, n)
+            spent[0] += time.perf_counter() - t0
+            spent[1] += stages.get(method, 0) * n
+            return x_next
+
+        plant.fixed_step = timed_fixed_step  # the dynamics stay the plant's own
+    else:
+        plant.dynamics = timed_dynamics  # an instance attribute: simulate calls this one
+    return plant
+
+
 def nonlinear_loop(duration: float = 0.5, *, integrator: str = "rk4", dt: float = 0.001,
                    horizon: int = 20, robot: str = "book_default",
                    kind: str | None = "gravity") -> dict:
@@ -923,37 +958,13 @@ def nonlinear_loop(duration: float = 0.5, *, integrator: str = "rk4", dt: float 
         SimulationResult), ``"max_error_deg"`` (tracking error after the first 0.05 s),
         ``"controller"`` (a description).
     """
-    from deltalib import DeltaRobot
-    from deltalib.dynamics import nonlinear_plant
-    from deltalib.kinematics import fk
-    from deltalib.linear import linearize, operating_point
-    from deltalib.simulation import simulate
-    from deltalib.trajectory import joint_reference, pick_and_place
-
     rb = DeltaRobot.preset(robot)
     theta0 = np.radians([30.0, 30.0, 30.0])
     start = fk(rb, theta0)
     path = pick_and_place(start, up=0.02, across=0.08, down=0.02, move_time=0.25)
     n = int(round(duration / dt)) + horizon + 2
     table = np.asarray(joint_reference(rb, path, np.arange(n) * dt), dtype=float)
-    robot_controller = None
-    if kind is not None:
-        try:
-            from deltalib.robot_mpc import robot_controller
-        except ImportError:  # pragma: no cover - the module is being written
-            robot_controller = None
-    if robot_controller is not None:
-        inner = robot_controller(rb, kind=kind, dt=dt, horizon=horizon, theta0=theta0)
-        mpc = inner.mpc
-        described = f"robot_mpc.robot_controller(kind={kind!r}, horizon={horizon})"
-    else:
-        op = operating_point(rb, theta=theta0)
-        inner = mpc = LinearMPC(linearize(rb, op), dt, horizon=horizon,
-                                control_horizon=horizon, output_weight=np.degrees(1.0),
-                                rate_weight=0.1, u_min=-rb.torque_limit,
-                                u_max=rb.torque_limit, u_nominal=op.tau, y_nominal=op.theta,
-                                disturbance_model="input", measurement_variance=1e-4)
-        described = f"LinearMPC on the linearisation at 30 deg (horizon {horizon})"
+    inner, mpc, described = _loop_controller(rb, kind, dt, horizon, theta0)
     mpc_times: list[float] = []
     if mpc is not None and mpc is not inner:
         mpc_step = mpc.step
@@ -966,31 +977,9 @@ def nonlinear_loop(duration: float = 0.5, *, integrator: str = "rk4", dt: float 
 
         mpc.step = timed_mpc_step  # an instance attribute: the controller calls this one
     ctrl = _Timed(inner)
-    plant = nonlinear_plant(rb)
-    dynamics = plant.dynamics
     spent = [0.0, 0]
+    plant = _timed_plant(rb, spent)
 
-    def timed_dynamics(t, x, u, params=None):  # count the plant's share of the wall time
-        t0 = time.perf_counter()
-        dx = dynamics(t, x, u)
-        spent[0] += time.perf_counter() - t0
-        spent[1] += 1
-        return dx
-
-    fixed_step = getattr(plant, "fixed_step", None)
-    if fixed_step is not None:  # simulate integrates with the plant's own float RK
-        stages = {"rk4": 4, "rk2": 2}
-
-        def timed_fixed_step(method, t, x, u, h, n):
-            t0 = time.perf_counter()
-            x_next = fixed_step(method, t, x, u, h, n)
-            spent[0] += time.perf_counter() - t0
-            spent[1] += stages.get(method, 0) * n
-            return x_next
-
-        plant.fixed_step = timed_fixed_step  # the dynamics stay the plant's own
-    else:
-        plant.dynamics = timed_dynamics  # an instance attribute: simulate calls this one
     t0 = time.perf_counter()
     res = simulate(plant, ctrl, _TableReference(table, dt), duration,
                    x0=np.r_[theta0, np.zeros(3)], integrator=integrator)
