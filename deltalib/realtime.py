@@ -56,6 +56,7 @@ from .linear import linearize, operating_point
 from .mpc import LinearMPC, MPCSolution
 from .mpc.backends import DAQPBackend
 from .paper import DT, SCENARIOS, TORQUE_RATE_LIMIT, controller, paper_model
+from .robot import DeltaRobot
 from .robot_mpc import robot_controller
 from .simulation import simulate
 from .trajectory import joint_reference, pick_and_place
