@@ -187,6 +187,21 @@ class LoopMargins:
     crossover: float
 
 
+def _phase_margin(at, refine, w_pm) -> tuple[float, float]:
+    """The smallest phase margin (deg) over the refined gain crossovers, and where."""
+    best_pm, best_w = float("inf"), float("nan")
+    for w in np.unique(np.round(np.atleast_1d(w_pm).astype(float), 12)):
+        if not np.isfinite(w) or w <= 1e-9:
+            continue
+        wr = refine(lambda x: abs(at(x)) - 1.0, float(w))
+        if wr is None:
+            continue
+        p = float(np.degrees(np.angle(-at(wr))))  # 180 deg + the phase of L
+        if p < best_pm:
+            best_pm, best_w = p, wr
+    return best_pm, best_w
+
+
 def loop_margins(L: ct.StateSpace | ct.TransferFunction, *,
                  bracket: float = 0.05) -> LoopMargins:
     """Gain and phase margins of a SISO loop, each crossing checked and refined.
@@ -276,16 +291,7 @@ def loop_margins(L: ct.StateSpace | ct.TransferFunction, *,
         if v.real < 0:
             g = 1.0 / abs(v)
             (lows if g < 1.0 else highs).append(g)
-    best_pm, best_w = float("inf"), float("nan")
-    for w in np.unique(np.round(np.atleast_1d(w_pm).astype(float), 12)):
-        if not np.isfinite(w) or w <= 1e-9:
-            continue
-        wr = refine(lambda x: abs(at(x)) - 1.0, float(w))
-        if wr is None:
-            continue
-        p = float(np.degrees(np.angle(-at(wr))))  # 180 deg + the phase of L
-        if p < best_pm:
-            best_pm, best_w = p, wr
+    best_pm, best_w = _phase_margin(at, refine, w_pm)
     return LoopMargins(max(lows, default=0.0), min(highs, default=float("inf")), best_pm,
                        best_w)
 
