@@ -5,6 +5,8 @@ each one implements. Units are SI throughout (m, rad, s, kg, N m); degrees appea
 only for display and in the paper's published model.
 """
 
+# Subpackages reached as dl.paper (the paper) and dl.exercises is imported on demand.
+from . import paper  # noqa: E402  (after the modules it uses)
 from .dynamics import (
     coriolis,
     forward_dynamics,
@@ -63,9 +65,6 @@ from .mpc.terminal_set import (
 )
 from .robot import AZIMUTHS_DEG, DeltaRobot
 from .simulation import SimulationResult, simulate
-
-# Subpackages reached as dl.paper (the paper) and dl.exercises is imported on demand.
-from . import paper  # noqa: E402  (after the modules it uses)
 
 __version__ = "0.1.0"
 
