@@ -12,8 +12,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from deltalib.mpc import LinearMPC, MPCSolverError, prediction_matrices
-from deltalib.paper import paper_model
-from deltalib.paper import DISTURBANCE, controller
+from deltalib.paper import DISTURBANCE, controller, paper_model
 
 DT = 0.05
 
