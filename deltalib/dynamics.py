@@ -24,9 +24,9 @@ With ``J`` the velocity Jacobian of :func:`deltalib.kinematics.jacobian`
 
 .. math::
 
-    T = \\tfrac12 \\dot\\theta^\\top I_a \\dot\\theta
-        + \\tfrac12 m_p \\lVert J \\dot\\theta \\rVert^2, \\qquad
-    V = -g \\sum_i (m_u c L + m_e L) \\sin\\theta_i + m_p g\\, p_z(\\theta),
+    T &= \\tfrac12 \\dot\\theta^\\top I_a \\dot\\theta
+        + \\tfrac12 m_p \\lVert J \\dot\\theta \\rVert^2, \\\\
+    V &= -g \\sum_i (m_u c L + m_e L) \\sin\\theta_i + m_p g\\, p_z(\\theta),
 
 with ``I_a = (I_arm + m_e L^2) I_3`` and ``z`` up. Lagrange's equations then give
 ``M = I_a + m_p J^T J``, ``Gamma = dV/dtheta`` and ``P theta_dot = m_p J^T Jdot

@@ -22,7 +22,6 @@
 from __future__ import annotations
 
 import re
-import shutil
 import struct
 from pathlib import Path
 
@@ -140,23 +139,50 @@ def _figure_sizes(app, doctree, docname):
             image["width"] = f"{round(width * CSS_PX_PER_INCH / dpi)}px"
 
 
+def _executed_notebook(app, pagename: str) -> str | None:
+    """The page's notebook with its outputs, from the execution cache (or None).
+
+    myst-nb's own copy in ``jupyter_execute`` has outputs only when the notebook
+    was executed in this build, not when its outputs came from the cache.
+    """
+    import nbformat
+
+    source = Path(app.srcdir) / f"{pagename}.ipynb"
+    cache_path = getattr(app.env.mystnb_config, "execution_cache_path", "") or (
+        Path(app.outdir).parent / ".jupyter_cache")
+    notebook = nbformat.read(source, as_version=4)
+    try:
+        from jupyter_cache import get_cache
+
+        _, notebook = get_cache(str(cache_path)).merge_match_into_notebook(notebook)
+    except Exception:  # noqa: BLE001 - no cache, or no match: try myst-nb's copy
+        executed = Path(app.outdir).parent / "jupyter_execute" / f"{pagename}.ipynb"
+        if not executed.exists():
+            return None
+        notebook = nbformat.read(executed, as_version=4)
+    if not any(cell.get("outputs") for cell in notebook.cells):
+        return None
+    return nbformat.writes(notebook)
+
+
 def _executed_notebook_button(app, pagename, templatename, context, doctree):
     """Offer the executed notebook beside the source ``.ipynb`` download."""
-    if not context.get("ipynb_source"):
+    if context.get("page_source_suffix") != ".ipynb":
         return
-    executed = Path(app.outdir).parent / "jupyter_execute" / f"{pagename}.ipynb"
-    if not executed.exists():
+    content = _executed_notebook(app, pagename)
+    if content is None:
         return
     target = Path(app.outdir) / EXECUTED / f"{pagename}.ipynb"
     target.parent.mkdir(parents=True, exist_ok=True)
-    shutil.copyfile(executed, target)
+    target.write_text(content, encoding="utf-8")
     url = f"{context['pathto'](EXECUTED, 1)}/{pagename}.ipynb"
     for group in context.get("header_buttons", []):
         if group.get("label") != "download-buttons":
             continue
         buttons = group["buttons"]
         where = next(
-            (i + 1 for i, b in enumerate(buttons) if b.get("label") == "download-notebook-button"),
+            (i + 1 for i, b in enumerate(buttons)
+             if b.get("label") in ("download-notebook-button", "download-source-button")),
             0,
         )
         buttons.insert(where, {
