@@ -116,14 +116,15 @@ def elbow_mass(robot: DeltaRobot) -> float:
 
     Parameters
     ----------
-    robot : DeltaRobot
-        The robot.
+    robot : DeltaRobot or str
+        The robot, or the name of a preset (:meth:`DeltaRobot.preset`).
 
     Returns
     -------
     float
         The elbow mass of one arm, in kg.
     """
+    robot = DeltaRobot.preset(robot)  # a preset name stands for its robot
     return float(robot.elbow_mass + robot.forearm_mass_split * robot.forearm_mass)
 
 
@@ -134,14 +135,15 @@ def platform_mass(robot: DeltaRobot) -> float:
 
     Parameters
     ----------
-    robot : DeltaRobot
-        The robot.
+    robot : DeltaRobot or str
+        The robot, or the name of a preset (:meth:`DeltaRobot.preset`).
 
     Returns
     -------
     float
         Platform, payload and the platform's share of the three forearms, in kg.
     """
+    robot = DeltaRobot.preset(robot)  # a preset name stands for its robot
     return float(robot.moving_platform_mass
                  + 3.0 * (1.0 - robot.forearm_mass_split) * robot.forearm_mass)
 
@@ -155,14 +157,15 @@ def arm_inertia(robot: DeltaRobot) -> float:
 
     Parameters
     ----------
-    robot : DeltaRobot
-        The robot.
+    robot : DeltaRobot or str
+        The robot, or the name of a preset (:meth:`DeltaRobot.preset`).
 
     Returns
     -------
     float
         The inertia in kg m^2.
     """
+    robot = DeltaRobot.preset(robot)  # a preset name stands for its robot
     return float(robot.upper_arm_joint_inertia + robot.motor_inertia
                  + elbow_mass(robot) * robot.upper_arm**2)
 
@@ -284,8 +287,8 @@ def platform_hessian(robot: DeltaRobot, theta: ArrayLike) -> NDArray[np.float64]
 
     Parameters
     ----------
-    robot : DeltaRobot
-        The robot.
+    robot : DeltaRobot or str
+        The robot, or the name of a preset (:meth:`DeltaRobot.preset`).
     theta : array_like, shape (3,) or (n, 3)
         Joint angles in rad.
 
@@ -301,6 +304,7 @@ def platform_hessian(robot: DeltaRobot, theta: ArrayLike) -> NDArray[np.float64]
         Wrong shape, NaN or inf, or an unreachable pose
         (:class:`~deltalib.kinematics.UnreachableError`).
     """
+    robot = DeltaRobot.preset(robot)  # a preset name stands for its robot
     th, single = _as_joint(theta, "theta")
     _, jac, s, de, dde = _kin(robot, th)
     return _out(platform_hessian_parts(jac, s, de, dde), single)
@@ -317,8 +321,8 @@ def jacobian_derivative(robot: DeltaRobot, theta: ArrayLike,
 
     Parameters
     ----------
-    robot : DeltaRobot
-        The robot.
+    robot : DeltaRobot or str
+        The robot, or the name of a preset (:meth:`DeltaRobot.preset`).
     theta, theta_dot : array_like, shape (3,) or (n, 3)
         Joint angles in rad and joint rates in rad/s.
 
@@ -327,6 +331,7 @@ def jacobian_derivative(robot: DeltaRobot, theta: ArrayLike,
     ndarray, shape (3, 3) or (n, 3, 3)
         ``Jdot`` in m/(rad s).
     """
+    robot = DeltaRobot.preset(robot)  # a preset name stands for its robot
     th, thd, single = _pair(theta, theta_dot, "theta_dot")
     _, jac, s, de, dde = _kin(robot, th)
     h = platform_hessian_parts(jac, s, de, dde)
@@ -525,8 +530,8 @@ def mass_matrix(robot: DeltaRobot, theta: ArrayLike) -> NDArray[np.float64]:
 
     Parameters
     ----------
-    robot : DeltaRobot
-        The robot.
+    robot : DeltaRobot or str
+        The robot, or the name of a preset (:meth:`DeltaRobot.preset`).
     theta : array_like, shape (3,) or (n, 3)
         Joint angles in rad.
 
@@ -550,6 +555,7 @@ def mass_matrix(robot: DeltaRobot, theta: ArrayLike) -> NDArray[np.float64]:
     >>> bool(np.allclose(M, M.T))
     True
     """
+    robot = DeltaRobot.preset(robot)  # a preset name stands for its robot
     m = _lean_mass(robot, theta)  # one pose: by hand (see _dynamics_constants)
     if m is not None:
         return m
@@ -572,8 +578,8 @@ def coriolis(robot: DeltaRobot, theta: ArrayLike, theta_dot: ArrayLike) -> NDArr
 
     Parameters
     ----------
-    robot : DeltaRobot
-        The robot.
+    robot : DeltaRobot or str
+        The robot, or the name of a preset (:meth:`DeltaRobot.preset`).
     theta, theta_dot : array_like, shape (3,) or (n, 3)
         Joint angles in rad and joint rates in rad/s.
 
@@ -582,6 +588,7 @@ def coriolis(robot: DeltaRobot, theta: ArrayLike, theta_dot: ArrayLike) -> NDArr
     ndarray, shape (3, 3) or (n, 3, 3)
         ``P`` in kg m^2/s (``P @ theta_dot`` in N m).
     """
+    robot = DeltaRobot.preset(robot)  # a preset name stands for its robot
     p = _lean_coriolis(robot, theta, theta_dot)  # one pose: by hand
     if p is not None:
         return p
@@ -600,8 +607,8 @@ def gravity_torque(robot: DeltaRobot, theta: ArrayLike) -> NDArray[np.float64]:
 
     Parameters
     ----------
-    robot : DeltaRobot
-        The robot.
+    robot : DeltaRobot or str
+        The robot, or the name of a preset (:meth:`DeltaRobot.preset`).
     theta : array_like, shape (3,) or (n, 3)
         Joint angles in rad.
 
@@ -610,6 +617,7 @@ def gravity_torque(robot: DeltaRobot, theta: ArrayLike) -> NDArray[np.float64]:
     ndarray, shape (3,) or (n, 3)
         ``Gamma`` in N m.
     """
+    robot = DeltaRobot.preset(robot)  # a preset name stands for its robot
     gam = _lean_gravity(robot, theta)  # one pose: by hand
     if gam is not None:
         return gam
@@ -628,8 +636,8 @@ def gravity_stiffness(robot: DeltaRobot, theta: ArrayLike) -> NDArray[np.float64
 
     Parameters
     ----------
-    robot : DeltaRobot
-        The robot.
+    robot : DeltaRobot or str
+        The robot, or the name of a preset (:meth:`DeltaRobot.preset`).
     theta : array_like, shape (3,) or (n, 3)
         Joint angles in rad.
 
@@ -639,6 +647,7 @@ def gravity_stiffness(robot: DeltaRobot, theta: ArrayLike) -> NDArray[np.float64
         Symmetric, in N m/rad. A negative eigenvalue means gravity pushes the robot
         away from rest along that direction.
     """
+    robot = DeltaRobot.preset(robot)  # a preset name stands for its robot
     th, single = _as_joint(theta, "theta")
     _, jac, s, de, dde = _kin(robot, th)
     hz = platform_hessian_parts(jac, s, de, dde)[:, 2]
@@ -654,8 +663,8 @@ def potential_energy(robot: DeltaRobot, theta: ArrayLike) -> NDArray[np.float64]
 
     Parameters
     ----------
-    robot : DeltaRobot
-        The robot.
+    robot : DeltaRobot or str
+        The robot, or the name of a preset (:meth:`DeltaRobot.preset`).
     theta : array_like, shape (3,) or (n, 3)
         Joint angles in rad.
 
@@ -664,6 +673,7 @@ def potential_energy(robot: DeltaRobot, theta: ArrayLike) -> NDArray[np.float64]
     float or ndarray, shape (n,)
         ``V`` in J.
     """
+    robot = DeltaRobot.preset(robot)  # a preset name stands for its robot
     th, single = _as_joint(theta, "theta")
     pz = np.atleast_2d(fk(robot, th))[:, 2]
     g = robot.gravity
@@ -680,8 +690,8 @@ def kinetic_energy(robot: DeltaRobot, theta: ArrayLike,
 
     Parameters
     ----------
-    robot : DeltaRobot
-        The robot.
+    robot : DeltaRobot or str
+        The robot, or the name of a preset (:meth:`DeltaRobot.preset`).
     theta, theta_dot : array_like, shape (3,) or (n, 3)
         Joint angles in rad and joint rates in rad/s.
 
@@ -690,6 +700,7 @@ def kinetic_energy(robot: DeltaRobot, theta: ArrayLike,
     float or ndarray, shape (n,)
         ``T`` in J.
     """
+    robot = DeltaRobot.preset(robot)  # a preset name stands for its robot
     th, thd, single = _pair(theta, theta_dot, "theta_dot")
     jac = _jac(robot, th)
     pdot = np.einsum("naj,nj->na", jac, thd)
@@ -704,8 +715,8 @@ def total_energy(robot: DeltaRobot, theta: ArrayLike,
 
     Parameters
     ----------
-    robot : DeltaRobot
-        The robot.
+    robot : DeltaRobot or str
+        The robot, or the name of a preset (:meth:`DeltaRobot.preset`).
     theta, theta_dot : array_like, shape (3,) or (n, 3)
         Joint angles in rad and joint rates in rad/s.
 
@@ -714,6 +725,7 @@ def total_energy(robot: DeltaRobot, theta: ArrayLike,
     float or ndarray, shape (n,)
         ``T + V`` in J.
     """
+    robot = DeltaRobot.preset(robot)  # a preset name stands for its robot
     return kinetic_energy(robot, theta, theta_dot) + potential_energy(robot, theta)
 
 
@@ -723,8 +735,8 @@ def inverse_dynamics(robot: DeltaRobot, theta: ArrayLike, theta_dot: ArrayLike,
 
     Parameters
     ----------
-    robot : DeltaRobot
-        The robot.
+    robot : DeltaRobot or str
+        The robot, or the name of a preset (:meth:`DeltaRobot.preset`).
     theta, theta_dot, theta_ddot : array_like, shape (3,) or (n, 3)
         Joint angles (rad), rates (rad/s) and accelerations (rad/s^2).
 
@@ -733,6 +745,7 @@ def inverse_dynamics(robot: DeltaRobot, theta: ArrayLike, theta_dot: ArrayLike,
     ndarray, shape (3,) or (n, 3)
         ``tau`` in N m.
     """
+    robot = DeltaRobot.preset(robot)  # a preset name stands for its robot
     tau = _lean_inverse(robot, theta, theta_dot, theta_ddot)  # one pose: by hand
     if tau is not None:
         return tau
@@ -753,8 +766,8 @@ def forward_dynamics(robot: DeltaRobot, theta: ArrayLike, theta_dot: ArrayLike,
 
     Parameters
     ----------
-    robot : DeltaRobot
-        The robot.
+    robot : DeltaRobot or str
+        The robot, or the name of a preset (:meth:`DeltaRobot.preset`).
     theta, theta_dot : array_like, shape (3,) or (n, 3)
         Joint angles in rad and joint rates in rad/s.
     tau : array_like, shape (3,) or (n, 3)
@@ -772,6 +785,7 @@ def forward_dynamics(robot: DeltaRobot, theta: ArrayLike, theta_dot: ArrayLike,
         (:class:`~deltalib.kinematics.UnreachableError`: the simulated robot has left the
         region where its forearms can be closed).
     """
+    robot = DeltaRobot.preset(robot)  # a preset name stands for its robot
     thdd = _lean_forward(robot, theta, theta_dot, tau)  # one pose: by hand
     if thdd is not None:
         return thdd
@@ -802,8 +816,8 @@ def nonlinear_plant(robot: DeltaRobot, name: str = "delta_robot") -> ct.Nonlinea
 
     Parameters
     ----------
-    robot : DeltaRobot
-        The robot.
+    robot : DeltaRobot or str
+        The robot, or the name of a preset (:meth:`DeltaRobot.preset`).
     name : str, default "delta_robot"
         The system's name (used by ``control.interconnect``).
 
@@ -833,8 +847,7 @@ def nonlinear_plant(robot: DeltaRobot, name: str = "delta_robot") -> ct.Nonlinea
     >>> float(np.abs(sys.dynamics(0, x0, gravity_torque(robot, theta0))).max()) < 1e-12
     True
     """
-    if not isinstance(robot, DeltaRobot):
-        raise ValueError(f"robot must be a DeltaRobot, got {type(robot).__name__}")
+    robot = DeltaRobot.preset(robot)  # a preset name stands for its robot
 
     def updfcn(t: float, x: NDArray[np.float64], u: NDArray[np.float64],
                params: dict | None) -> NDArray[np.float64]:

@@ -34,11 +34,14 @@ functions; they reach the controller only through its public parts (``LinearMPC.
 
 from __future__ import annotations
 
+import contextlib
 import gc
 import math
+import statistics
+import sys
 import time
 import warnings
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -50,8 +53,10 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import LinearConstraint
 
+from . import dynamics as _dyn
+from . import kinematics as _kin
 from .dynamics import nonlinear_plant
-from .kinematics import fk
+from .kinematics import fk, sample_workspace
 from .linear import linearize, operating_point
 from .mpc import LinearMPC, MPCSolution
 from .mpc.backends import DAQPBackend
@@ -68,6 +73,7 @@ __all__ = [
     "format_table", "horizon_scaling", "make_controller", "nonlinear_loop",
     "python_control_step", "record_closed_loop", "sparse_cvxpy_problem", "step_stages",
     "time_calls", "warm_vs_cold", "TIMED_METHODS", "first_input",
+    "batched_only", "loop_factors", "one_pose_table", "per_call", "spread_text",
 ]
 
 #: Prediction and control horizon of the main table.
@@ -997,3 +1003,172 @@ def nonlinear_loop(duration: float = 0.5, *, integrator: str = "rk4", dt: float 
             "plant_call": spent[0] / max(spent[1], 1),
             "wall": wall, "result": res, "max_error_deg": err, "integrator": integrator,
             "controller": described}
+
+
+# ------------------------------------------------------------------ one pose or many
+# The one-pose dynamics (``deltalib.dynamics``, "One pose or many") against its bare float
+# kernels and the batched code: what ``benchmarks/dynamics.py`` prints.
+@contextlib.contextmanager
+def batched_only() -> Iterator[None]:
+    """Send every single pose to the batched NumPy code, as before the one-pose path."""
+    saved = (_kin._one_pose, _dyn._one_pose, _dyn._kinematics_one)
+    _kin._one_pose = _dyn._one_pose = lambda x: None
+    _dyn._kinematics_one = lambda *args: None
+    try:
+        yield
+    finally:
+        _kin._one_pose, _dyn._one_pose, _dyn._kinematics_one = saved
+
+
+def per_call(func: Callable[[], object], number: int) -> float:
+    """Seconds per call of ``func`` over ``number`` calls (garbage collector off)."""
+    gc_was = gc.isenabled()
+    gc.disable()
+    try:
+        t0 = time.perf_counter()
+        for _ in range(number):
+            func()
+        return (time.perf_counter() - t0) / number
+    finally:
+        if gc_was:
+            gc.enable()
+
+
+def spread_text(values: Sequence[float], fmt: str, quartiles: bool = False) -> str:
+    """``median [min-max]``, or ``median [lower-upper quartile]`` with ``quartiles``.
+
+    Parameters
+    ----------
+    values : sequence of float
+    fmt : str
+        A format spec, e.g. ``".2f"``.
+    quartiles : bool, default False
+
+    Returns
+    -------
+    str
+    """
+    lo, hi = min(values), max(values)
+    if quartiles and len(values) >= 4:
+        lo, _, hi = statistics.quantiles(values, n=4)
+    return f"{format(statistics.median(values), fmt)} [{format(lo, fmt)}-{format(hi, fmt)}]"
+
+
+def _cases(robot: DeltaRobot, theta, thd, tau, thdd) -> dict[str, tuple[Callable, ...]]:
+    """name -> (public, bare floats, old batched) callables for one pose."""
+    t, w, u, a = (tuple(float(v) for v in x) for x in (theta, thd, tau, thdd))
+    b = (theta[None], thd[None], tau[None], thdd[None])
+    k = _kin._lean_constants(robot)
+    ia, mp, _, _ = _dyn._dynamics_constants(robot)
+    one = _kin._kinematics_one
+    cos, sin = math.cos, math.sin
+    return {
+        "forward_dynamics": (lambda: _dyn.forward_dynamics(robot, theta, thd, tau),
+                             lambda: _dyn._forward_one(robot, one(robot, *t), *w, *u),
+                             lambda: _dyn.forward_dynamics(robot, *b[:3])),
+        "inverse_dynamics": (lambda: _dyn.inverse_dynamics(robot, theta, thd, thdd),
+                             lambda: _dyn._inverse_one(robot, one(robot, *t), *w, *a),
+                             lambda: _dyn.inverse_dynamics(robot, b[0], b[1], b[3])),
+        "mass_matrix": (lambda: _dyn.mass_matrix(robot, theta),
+                        lambda: _dyn._mass_one(ia, mp, one(robot, *t)[7]),
+                        lambda: _dyn.mass_matrix(robot, b[0])),
+        "gravity_torque": (lambda: _dyn.gravity_torque(robot, theta),
+                           lambda: _dyn._gravity_one(robot, one(robot, *t)),
+                           lambda: _dyn.gravity_torque(robot, b[0])),
+        "coriolis": (lambda: _dyn.coriolis(robot, theta, thd),
+                     lambda: _dyn._coriolis_one(robot, one(robot, *t), *w),
+                     lambda: _dyn.coriolis(robot, b[0], b[1])),
+        "fk": (lambda: _kin.fk(robot, theta),
+               lambda: _kin._fk_one(k, cos(t[0]), cos(t[1]), cos(t[2]), sin(t[0]), sin(t[1]),
+                                   sin(t[2])),
+               lambda: _kin.fk(robot, b[0])),
+        "jacobian": (lambda: _kin.jacobian(robot, theta),
+                     lambda: one(robot, *t)[7],
+                     lambda: _kin.jacobian(robot, b[0])),
+    }
+
+
+def one_pose_table(repeats: int = 201, number: int = 30, robot: DeltaRobot | None = None,
+                   batch: int = 1000) -> dict[str, dict[str, list[float]]]:
+    """Per-call times of the three paths, ``repeats`` alternated repetitions each.
+
+    Each repetition is short (``number`` calls, a fraction of a millisecond; a tenth
+    of that for the old path), so that on a shared machine most repetitions run
+    uninterrupted and the median is the undisturbed cost.
+
+    Returns ``{name: {"public": [...], "bare": [...], "old": [...], "batch": [...]}}``
+    in seconds per pose (``"batch"``: the batched call on ``batch`` poses, per pose).
+    """
+    robot = robot or DeltaRobot.preset("book_default")
+    _, poses = sample_workspace(robot, batch, seed=7)
+    rng = np.random.default_rng(7)
+    rates = rng.uniform(-3, 3, poses.shape)
+    torques = rng.uniform(-robot.torque_limit, robot.torque_limit, poses.shape)
+    accels = rng.uniform(-50, 50, poses.shape)
+    cases = _cases(robot, poses[0], rates[0], torques[0], accels[0])
+    batched = {"forward_dynamics": lambda: _dyn.forward_dynamics(robot, poses, rates, torques),
+               "inverse_dynamics": lambda: _dyn.inverse_dynamics(robot, poses, rates, accels),
+               "mass_matrix": lambda: _dyn.mass_matrix(robot, poses),
+               "gravity_torque": lambda: _dyn.gravity_torque(robot, poses),
+               "coriolis": lambda: _dyn.coriolis(robot, poses, rates),
+               "fk": lambda: _kin.fk(robot, poses), "jacobian": lambda: _kin.jacobian(robot, poses)}
+    out = {name: {"public": [], "bare": [], "old": [], "batch": []} for name in cases}
+    for public, bare, old in cases.values():  # warm up, and check they agree
+        np.testing.assert_allclose(np.asarray(public()), np.asarray(old())[0], rtol=1e-12,
+                                   atol=1e-12 * float(np.abs(old()).max()))
+        bare()
+    for _ in range(repeats):
+        for name, (public, bare, old) in cases.items():
+            out[name]["public"].append(per_call(public, number))
+            out[name]["bare"].append(per_call(bare, number))
+            out[name]["old"].append(per_call(old, max(number // 10, 2)))
+    for name in cases:
+        for _ in range(max(repeats // 20, 3)):
+            out[name]["batch"].append(per_call(batched[name], 1) / batch)
+    return out
+
+
+def loop_factors(runs: int = 5, duration: float = 0.3,
+                 integrator: str = "rk4") -> dict[str, dict[str, list[float]]]:
+    """Real-time factors of the 1 kHz loop with the one-pose path and without it.
+
+    ``runs`` runs of each, alternated, ``duration`` simulated seconds each. Returns
+    ``{"lean": {...}, "old": {...}}`` with lists of ``"rtf"`` (whole loop, wall clock),
+    ``"cpu_rtf"`` (the same on this process's CPU time, which other jobs on the machine
+    disturb less), ``"plant"``
+    and ``"controller"`` (simulated s per s spent in each) and ``"rest_us"`` (wall time
+    per sample outside both, in us: the simulation loop itself), and
+    ``"max_difference_deg"``: the largest joint-angle difference between the two loops.
+    """
+    module = sys.modules[__name__]  # nonlinear_loop calls this module's simulate
+    nonlinear_loop(0.05, integrator=integrator)  # warm up (imports, DAQP, caches)
+    out: dict = {key: {"rtf": [], "cpu_rtf": [], "plant": [], "controller": [], "rest_us": []}
+                 for key in ("lean", "old")}
+    simulate_, cpu = module.simulate, [0.0]
+
+    def cpu_timed(*args, **kwargs):  # the loop's CPU time: less disturbed by other jobs
+        c0 = time.process_time()
+        try:
+            return simulate_(*args, **kwargs)
+        finally:
+            cpu[0] = time.process_time() - c0
+
+    ys = {}
+    for _ in range(runs):
+        for key in ("lean", "old"):
+            module.simulate = cpu_timed  # nonlinear_loop looks it up when called
+            try:
+                with batched_only() if key == "old" else contextlib.nullcontext():
+                    r = nonlinear_loop(duration, integrator=integrator)
+            finally:
+                module.simulate = simulate_
+            out[key]["cpu_rtf"].append(duration / cpu[0])
+            samples = len(r["result"].t)
+            spent = duration / r["plant_factor"] + duration / r["controller_total_factor"]
+            out[key]["rtf"].append(r["real_time_factor"])
+            out[key]["plant"].append(r["plant_factor"])
+            out[key]["controller"].append(r["controller_total_factor"])
+            out[key]["rest_us"].append(1e6 * (r["wall"] - spent) / samples)
+            ys[key] = r["result"].y
+    out["max_difference_deg"] = float(np.degrees(np.abs(ys["lean"] - ys["old"]).max()))
+    return out

@@ -226,3 +226,23 @@ def test_nonlinear_loop_reports_its_factors(kind):
     assert loop["controller_step"] >= loop["mpc_step"] > 0
     assert loop["max_error_deg"] < 1.0
     assert loop["result"].t.shape == (11,)
+
+
+def test_one_pose_table_and_batched_only_measure_the_same_functions():
+    from deltalib.dynamics import mass_matrix
+
+    th = np.radians([20.0, 25.0, 30.0])
+    with bench.batched_only():
+        slow = mass_matrix("book_default", th)
+    np.testing.assert_allclose(mass_matrix("book_default", th), slow, rtol=1e-12, atol=1e-15)
+    table = bench.one_pose_table(repeats=2, number=2, batch=4)
+    assert {"public", "bare", "old", "batch"} <= set(table["mass_matrix"])
+    assert all(v > 0 for v in table["forward_dynamics"]["public"])
+    assert bench.spread_text([1.0, 2.0, 3.0], ".1f") == "2.0 [1.0-3.0]"
+
+
+def test_loop_factors_compare_the_one_pose_and_batched_loops():
+    out = bench.loop_factors(runs=1, duration=0.01)
+    assert out["max_difference_deg"] < 1e-9
+    for key in ("lean", "old"):
+        assert out[key]["cpu_rtf"][0] > 0 and np.isfinite(out[key]["cpu_rtf"][0])

@@ -259,7 +259,7 @@ def test_batches_agree_with_single_poses():
         (lambda r: inverse_dynamics(r, [0.1, 0.2, 0.3], [0.0] * 3, "abc"), "numbers"),
         (lambda r: kinetic_energy(r, np.zeros((2, 3)), np.zeros(3)), "same shape"),
         (lambda r: potential_energy(r, np.zeros((3, 3, 3))), "shape"),
-        (lambda r: nonlinear_plant("robot"), "DeltaRobot"),
+        (lambda r: nonlinear_plant("robot"), "unknown robot preset"),
     ],
 )
 def test_bad_inputs_raise_value_error(call, match):
@@ -446,3 +446,19 @@ def test_plant_fixed_step_declines_what_it_cannot_do():
     assert plant.fixed_step("euler", 0.0, x1, u, 1e-3, 1) is None
     assert plant.fixed_step("rk4", 0.0, x1.astype(np.float32), u, 1e-3, 1) is None
     assert plant.fixed_step("rk4", 0.0, x1, np.array([np.nan, 0, 0]), 1e-3, 1) is None
+
+
+def test_a_preset_name_stands_for_its_robot_in_the_dynamics():
+    import deltalib as dl
+
+    th = np.radians([20.0, 25.0, 30.0])
+    robot = dl.DeltaRobot.preset("abb_irb360")
+    for func in (dl.mass_matrix, dl.gravity_torque):
+        np.testing.assert_array_equal(func("abb_irb360", th), func(robot, th))
+    np.testing.assert_array_equal(
+        dl.forward_dynamics("abb_irb360", th, np.ones(3), np.zeros(3)),
+        dl.forward_dynamics(robot, th, np.ones(3), np.zeros(3)))
+    with pytest.raises(TypeError, match="preset name"):
+        dl.mass_matrix(3.0, th)
+    with pytest.raises(TypeError, match="preset name"):
+        dl.nonlinear_plant(None)
