@@ -19,11 +19,13 @@ __all__ = [
     "array_or_none",
     "as_array",
     "call_student",
+    "choice_letter",
     "close",
     "compare",
     "fail",
     "resolve_robot",
     "succeed",
+    "tiered_hint",
 ]
 
 
@@ -230,3 +232,39 @@ def as_array(value: Any, name: str, shape: tuple[int, ...], hint: str | None = N
         fail(f"{name}{where} contains NaN or inf", hint)
         return None
     return arr
+
+
+def tiered_hint(hints: tuple[str, str], level: Any) -> str:
+    """The hint of the requested tier: 1 says what differs, 2 says more.
+
+    Parameters
+    ----------
+    hints : tuple of str
+        The first-tier and the second-tier hint.
+    level : Any
+        The student's ``hint=`` argument; anything but 2 gives the first tier.
+
+    Returns
+    -------
+    str
+    """
+    return hints[1] if level == 2 else hints[0]
+
+
+def choice_letter(answer: Any, options: dict[str, str]) -> str | None:
+    """A multiple-choice answer as one of the option letters, or None.
+
+    Parameters
+    ----------
+    answer : Any
+        The student's answer (``"b"``, ``" B "``; anything else gives None).
+    options : dict
+        The options, keyed by lower-case letter.
+
+    Returns
+    -------
+    str or None
+    """
+    if isinstance(answer, str) and answer.strip().lower() in options:
+        return answer.strip().lower()
+    return None

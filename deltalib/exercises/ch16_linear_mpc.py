@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ._common import call_student, fail, succeed
+from ._common import call_student, choice_letter, fail, succeed, tiered_hint
 
 __all__ = [
     "SHORT_HORIZON_OPTIONS",
@@ -34,11 +34,6 @@ __all__ = [
     "check_first_move",
     "check_short_horizon_choice",
 ]
-
-
-def _hint(hints: tuple[str, str], level: Any) -> str:
-    """The hint of the requested level (1: what differs, 2: more); 1 for junk levels."""
-    return hints[1] if level == 2 else hints[0]
 
 
 def _vector(value: Any) -> NDArray[np.float64] | None:
@@ -117,22 +112,22 @@ def check_first_move(func: Callable[..., Any], hint: int = 1) -> bool:
                         f"vector, for {what}", "return a 1-D array of nu numbers")
         if v.shape == z.shape and _close(v, z):
             return fail(f"your function returned the whole plan ({z.size} entries) for "
-                        f"{what}, not the first move", _hint((
+                        f"{what}, not the first move", tiered_hint((
                             "the controller applies only the first nu entries",
                             "keep z[:nu]: the rest is recomputed at the next sample"), hint))
         if v.shape != (nu,):
             return fail(f"your move for {what} has {v.size} entries, expected {nu}",
                         "keep the first nu entries of the optimum z")
         if _close(v, -z[:nu]):
-            return fail(f"your move for {what} has the wrong sign", _hint((
+            return fail(f"your move for {what} has the wrong sign", tiered_hint((
                 "the gradient H z + f vanishes at the optimum",
                 "solve H z = -f, i.e. z = -np.linalg.solve(H, f)"), hint))
         if _close(v, z[-nu:]):
-            return fail(f"your move for {what} is the last one of the plan", _hint((
+            return fail(f"your move for {what} is the last one of the plan", tiered_hint((
                 "the first move is at the start of z", "use z[:nu], not z[-nu:]"), hint))
         if not _close(v, z[:nu]):
             return fail(f"your move for {what} is not the first move of the optimum",
-                        _hint(("the optimum solves H z = -f",
+                        tiered_hint(("the optimum solves H z = -f",
                                "z = -np.linalg.solve(H, f); return z[:nu] (np.linalg.inv"
                                "(H) @ f works too, with the minus sign)"), hint))
     return succeed("the first move of the unconstrained optimum, on all three QPs.")
@@ -188,18 +183,18 @@ def check_disk_margin(func: Callable[..., Any], hint: int = 1) -> bool:
         ref = _disk_ref(Lw)
         if _close(a, 1.0 / np.abs(S).max()):
             return fail(f"your alpha for {what} is the modulus margin 1 / max |S|",
-                        _hint(("the symmetric disk is centred: S - 1/2",
+                        tiered_hint(("the symmetric disk is centred: S - 1/2",
                                "alpha = 1 / max |S - 1/2| = 1 / max |(S - T) / 2|"), hint))
         T = Lw / (1.0 + Lw)
         if _close(a, 1.0 / np.abs(S - T).max()):
-            return fail(f"your alpha for {what} forgets the factor 1/2", _hint((
+            return fail(f"your alpha for {what} forgets the factor 1/2", tiered_hint((
                 "the disk margin uses (S - T) / 2",
                 "alpha = 1 / max |(S - T) / 2|, i.e. twice 1 / max |S - T|"), hint))
         if _close(a, np.abs(S - 0.5).max()):
             return fail(f"your alpha for {what} is the peak, not its inverse",
                         "alpha = 1 / max |S - 1/2|")
         if not _close(a, ref):
-            return fail(f"your alpha for {what} is not the symmetric disk margin", _hint((
+            return fail(f"your alpha for {what} is not the symmetric disk margin", tiered_hint((
                 "compute S = 1 / (1 + L) at every sample first",
                 "S = 1 / (1 + L_values); alpha = 1 / np.abs(S - 0.5).max()"), hint))
     return succeed("the symmetric disk margin of all three loops.")
@@ -239,21 +234,21 @@ def check_disk_guarantee(func: Callable[..., Any], hint: int = 1) -> bool:
         ref_lo, ref_hi = (2 - alpha) / (2 + alpha), (2 + alpha) / (2 - alpha)
         ref_ph = float(np.degrees(2 * np.arctan(alpha / 2)))
         if _close(lo, 1 - alpha) or _close(hi, 1 + alpha):
-            return fail(f"your gains for {what} are 1 -+ alpha", _hint((
+            return fail(f"your gains for {what} are 1 -+ alpha", tiered_hint((
                 "the disk maps delta to (2 + delta) / (2 - delta)",
                 "put delta = -alpha and +alpha into (2 + delta) / (2 - delta)"), hint))
         if not (_close(lo, ref_lo) and _close(hi, ref_hi)):
-            return fail(f"your gain interval for {what} is not the disk's", _hint((
+            return fail(f"your gain interval for {what} is not the disk's", tiered_hint((
                 "the gains are the real values of (2 + delta) / (2 - delta)",
                 "gain_low = (2 - alpha) / (2 + alpha), gain_high = its inverse"), hint))
         if _close(ph, np.radians(ref_ph)):
             return fail(f"your phase for {what} is in radians", "convert with np.degrees")
         if _close(ph, np.degrees(np.arctan(alpha / 2))):
-            return fail(f"your phase for {what} is half of it", _hint((
+            return fail(f"your phase for {what} is half of it", tiered_hint((
                 "the phase is twice an arctangent",
                 "phase = 2 atan(alpha / 2), in degrees"), hint))
         if not _close(ph, ref_ph):
-            return fail(f"your phase for {what} is not the disk's", _hint((
+            return fail(f"your phase for {what} is not the disk's", tiered_hint((
                 "the disk's boundary |delta| = alpha reaches a phase of 2 atan(alpha / 2)",
                 "phase_deg = np.degrees(2 * np.arctan(alpha / 2))"), hint))
     return succeed("the gain interval and the phase a disk margin guarantees.")
@@ -301,11 +296,11 @@ def check_short_horizon_choice(answer: Any, hint: int = 1) -> bool:
     bool
         True for the right letter.
     """
-    if not isinstance(answer, str) or answer.strip().lower() not in SHORT_HORIZON_OPTIONS:
+    letter = choice_letter(answer, SHORT_HORIZON_OPTIONS)
+    if letter is None:
         return fail(f"my_choice should be one of the letters "
                     f"{', '.join(SHORT_HORIZON_OPTIONS)}, got {answer!r:.40}",
                     'set my_choice = "a" (or b, c, d)')
-    letter = answer.strip().lower()
     if letter in _CHOICE_FEEDBACK:
         why, more = _CHOICE_FEEDBACK[letter]
         return fail(f"({letter}) is not it: {why}", more if hint == 2 else
@@ -342,13 +337,13 @@ def check_delay_margin(func: Callable[..., Any], hint: int = 1) -> bool:
         ref = np.radians(pm) / (wc * dt)
         if _close(v, pm / (wc * dt)):
             return fail(f"your delay margin for {what} uses the phase in degrees",
-                        _hint(("w_c tau is a phase in radians",
+                        tiered_hint(("w_c tau is a phase in radians",
                                "convert the margin with np.radians first"), hint))
         if _close(v, np.radians(pm) / wc):
             return fail(f"your delay margin for {what} is in seconds, not samples",
                         "divide by the sample time dt")
         if not _close(v, ref):
-            return fail(f"your delay margin for {what} is not right", _hint((
+            return fail(f"your delay margin for {what} is not right", tiered_hint((
                 "a delay tau lags the phase by w_c tau at the crossover",
                 "tau_max = radians(pm_deg) / w_c; in samples tau_max / dt"), hint))
     return succeed("the delay margin in samples, on all three loops.")

@@ -26,7 +26,7 @@ from numpy.typing import NDArray
 from scipy.optimize import linprog
 
 from ..mpc.terminal_set import maximal_admissible_set
-from ._common import call_student, fail, succeed
+from ._common import call_student, choice_letter, fail, succeed, tiered_hint
 
 __all__ = [
     "GUARANTEE_OPTIONS",
@@ -40,17 +40,6 @@ __all__ = [
     "is_invariant",
     "recoverable_bound",
 ]
-
-
-def _hint(hints: tuple[str, str], level: Any) -> str:
-    """The hint of the requested level (1: what differs, 2: more); 1 for junk levels."""
-    return hints[1] if level == 2 else hints[0]
-
-
-def _letter(answer: Any, options: dict[str, str]) -> str | None:
-    if isinstance(answer, str) and answer.strip().lower() in options:
-        return answer.strip().lower()
-    return None
 
 
 # ------------------------------------------------------------------ the guarantee
@@ -95,13 +84,13 @@ def check_guarantee_choice(answer: Any, hint: int = 1) -> bool:
     bool
         True for the right option.
     """
-    letter = _letter(answer, GUARANTEE_OPTIONS)
+    letter = choice_letter(answer, GUARANTEE_OPTIONS)
     if letter is None:
         return fail(f"answer with one of the letters {sorted(GUARANTEE_OPTIONS)}, got "
                     f"{answer!r:.40}", "for example my_choice = \"a\"")
     if letter in _GUARANTEE_FEEDBACK:
         why, more = _GUARANTEE_FEEDBACK[letter]
-        return fail(f"option {letter!r} does not hold: {why}", _hint((
+        return fail(f"option {letter!r} does not hold: {why}", tiered_hint((
             "the argument is about the nominal model and starts from a feasible QP", more),
             hint))
     return succeed("recursive feasibility and convergence, for the nominal model, from "
@@ -181,12 +170,12 @@ def check_is_invariant(func: Callable[..., Any], hint: int = 1) -> bool:
         if bool(got) == expected:
             continue
         if expected:
-            return fail(f"your function says {what} is not invariant, but it is", _hint((
+            return fail(f"your function says {what} is not invariant, but it is", tiered_hint((
                 "compare the maximum of each row G_i A x over the set with g_i, not with 0",
                 "for each row i: maximise G[i] @ A @ x subject to G x <= g (linprog "
                 "minimises, so pass -(G[i] @ A) and bounds=(None, None)); the set is "
                 "invariant if every maximum is <= g[i] (plus a small tolerance)"), hint))
-        return fail(f"your function says {what} is invariant, but it is not", _hint((
+        return fail(f"your function says {what} is invariant, but it is not", tiered_hint((
             "a set is invariant only if the image of *every* point stays inside: check "
             "every row, over the whole set",
             "the stable eigenvalues are not enough: a stable A can still push a corner "
@@ -249,15 +238,15 @@ def check_recoverable_bound(func: Callable[..., Any], hint: int = 1) -> bool:
         if np.isfinite(value) and abs(value - expected) <= 1e-6 * expected:
             continue
         if np.isfinite(value) and abs(value + expected) <= 1e-6 * expected:
-            return fail(f"for {what} your bound is negative", _hint((
+            return fail(f"for {what} your bound is negative", tiered_hint((
                 "the bound is on |z|: the sign of b only says which way to push",
                 "use abs(b)"), hint))
         if np.isfinite(value) and abs(value - u_max * abs(b) / a) <= 1e-6 * expected:
-            return fail(f"for {what} you divide by a", _hint((
+            return fail(f"for {what} you divide by a", tiered_hint((
                 "hold the mode still: z = a z + b u has to have a solution with |u| <= u_max",
                 "z = a z + b u gives (a - 1) z = -b u, so |z| = |b| u_max / (a - 1)"), hint))
         return fail(f"for {what} your bound is not where the largest input just holds the "
-                    "mode", _hint(("beyond the bound |z| grows whatever |u| <= u_max does",
+                    "mode", tiered_hint(("beyond the bound |z| grows whatever |u| <= u_max does",
                                    "solve z = a z + b u for |z| with |u| = u_max"), hint))
     return succeed("your bound is where the largest input only just holds the unstable "
                    "mode; beyond it no controller can bring it back.")
@@ -320,15 +309,15 @@ def check_exact_weight(func: Callable[..., Any], hint: int = 1) -> bool:
             continue
         flat = np.concatenate(duals)
         if abs(value - flat.max()) <= 1e-9:
-            return fail(f"for {what} you give the largest multiplier", _hint((
+            return fail(f"for {what} you give the largest multiplier", tiered_hint((
                 "all rows share one slack: relaxing it relaxes every row at once",
                 "the derivative of the cost in eps is rho minus the sum of all multipliers "
                 "of the rows eps relaxes"), hint))
         if abs(value - np.sum(duals[0])) <= 1e-9:
             return fail(f"for {what} you use only the first constraint's multipliers",
-                        _hint(("the slack relaxes every soft constraint object",
+                        tiered_hint(("the slack relaxes every soft constraint object",
                                "sum over every array in the list"), hint))
-        return fail(f"for {what} your weight is not the exact-penalty threshold", _hint((
+        return fail(f"for {what} your weight is not the exact-penalty threshold", tiered_hint((
             "stationarity in eps at eps = 0: rho = (sum of the multipliers) + mu, mu >= 0",
             "return the sum of every entry of every array"), hint))
     return succeed("the penalty is exact once the linear slack weight exceeds the sum of "
@@ -373,14 +362,14 @@ def check_horizon_prediction(answer: Any, hint: int = 1) -> bool:
     bool
         True for the right option.
     """
-    letter = _letter(answer, HORIZON_OPTIONS)
+    letter = choice_letter(answer, HORIZON_OPTIONS)
     if letter is None:
         return fail(f"answer with one of the letters {sorted(HORIZON_OPTIONS)}, got "
                     f"{answer!r:.40}", "for example my_prediction = \"a\"")
     if letter in _HORIZON_FEEDBACK:
         why, more = _HORIZON_FEEDBACK[letter]
         return fail(f"option {letter!r} does not hold: {why}",
-                    _hint(("think of a plan of p + 1 steps built from one of p steps", more),
+                    tiered_hint(("think of a plan of p + 1 steps built from one of p steps", more),
                           hint))
     return succeed("the feasible sets are nested: a plan of p steps plus one LQR step is a "
                    "plan of p + 1 steps, so the region can only grow with the horizon.")

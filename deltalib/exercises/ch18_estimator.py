@@ -27,7 +27,7 @@ from numpy.typing import NDArray
 
 from ..mpc import KalmanFilter
 from ..paper import paper_model
-from ._common import call_student, fail, succeed
+from ._common import call_student, choice_letter, fail, succeed, tiered_hint
 
 __all__ = [
     "OUTPUT_MODEL_OPTIONS",
@@ -41,11 +41,6 @@ __all__ = [
 ]
 
 _DT = 0.05
-
-
-def _hint(hints: tuple[str, str], level: Any) -> str:
-    """The hint of the requested level (1: what differs, 2: more); 1 for junk levels."""
-    return hints[1] if level == 2 else hints[0]
 
 
 def _matrix(value: Any) -> NDArray[np.float64] | None:
@@ -133,36 +128,36 @@ def check_kalman_gains(func: Callable[..., Any], hint: int = 1) -> bool:
         if not _close(P, P_ref):
             if _close(P, P_ref - M_ref @ C @ P_ref):
                 return fail(f"your P for {what} is the filtered covariance (of x(k|k)), not "
-                            "the prior one (of x(k|k-1))", _hint((
+                            "the prior one (of x(k|k-1))", tiered_hint((
                                 "return the covariance after the prediction step",
                                 "after the update P_f = (I - M C) P comes the prediction "
                                 "P = A P_f A^T + W; return that P"), hint))
             if np.abs(P).max() < 1e-2 * np.abs(P_ref).max():
-                return fail(f"your P for {what} shrinks to zero", _hint((
+                return fail(f"your P for {what} shrinks to zero", tiered_hint((
                     "the prediction step adds the process noise W",
                     "P_next = A (P - M C P) A^T + W; without + W the filter trusts its "
                     "model forever"), hint))
             return fail(f"your P for {what} is not the steady state of the filter Riccati "
-                        "recursion", _hint((
+                        "recursion", tiered_hint((
                             "iterate the update and the prediction until P stops changing",
                             "start from P = W (or I), then repeat M = P C^T inv(C P C^T + R); "
                             "P = A (P - M C P) A^T + W until the change is below 1e-12 "
                             "(a few hundred iterations; more for slow systems)"), hint))
         if not _close(M, M_ref):
             if _close(M, L_ref):
-                return fail(f"your M for {what} is the predictor gain", _hint((
+                return fail(f"your M for {what} is the predictor gain", tiered_hint((
                     "M is the measurement-update gain, without the factor A",
                     "M = P C^T inv(C P C^T + R) and L = A M"), hint))
-            return fail(f"your M for {what} is not the measurement-update gain", _hint((
+            return fail(f"your M for {what} is not the measurement-update gain", tiered_hint((
                 "M weighs the innovation by the prior covariance and the innovation "
                 "covariance", "M = P C^T inv(C P C^T + R), with P the prior covariance"),
                 hint))
         if not _close(L, L_ref):
             if _close(L, M_ref):
-                return fail(f"your L for {what} equals M", _hint((
+                return fail(f"your L for {what} equals M", tiered_hint((
                     "the predictor gain also propagates the correction one sample ahead",
                     "L = A M"), hint))
-            return fail(f"your L for {what} is not the predictor gain", _hint((
+            return fail(f"your L for {what} is not the predictor gain", tiered_hint((
                 "L is the gain of x(k+1|k) = A x(k|k-1) + B u + L (y - C x(k|k-1))",
                 "L = A M"), hint))
     return succeed("P, M and L match the steady-state Kalman filter (and so control.dlqe) "
@@ -208,13 +203,13 @@ def check_output_model_choice(answer: Any, hint: int = 1) -> bool:
     bool
         True for the right option.
     """
-    if not isinstance(answer, str) or answer.strip().lower() not in OUTPUT_MODEL_OPTIONS:
+    letter = choice_letter(answer, OUTPUT_MODEL_OPTIONS)
+    if letter is None:
         return fail(f"answer with one of the letters {sorted(OUTPUT_MODEL_OPTIONS)}, got "
                     f"{answer!r:.40}", "for example my_choice = \"a\"")
-    letter = answer.strip().lower()
     if letter in _CHOICE_FEEDBACK:
         why, more = _CHOICE_FEEDBACK[letter]
-        return fail(f"option {letter!r} does not hold: {why}", _hint((
+        return fail(f"option {letter!r} does not hold: {why}", tiered_hint((
             "the filter can be designed, and its slowest poles sit near the plant's own "
             "modes near z = 1", more), hint))
     return succeed("the output offset is observable, but only just: the PBH matrix at "
@@ -304,12 +299,12 @@ def check_offset_free_condition(func: Callable[..., Any], hint: int = 1) -> bool
         if bool(got) != expected:
             if expected:
                 return fail(f"your function says {what} fails the condition, but it holds",
-                            _hint(("the matrix has nx + nd columns: compare its rank with "
+                            tiered_hint(("the matrix has nx + nd columns: compare its rank with "
                                    "that, not with the number of rows",
                                    "np.linalg.matrix_rank(np.block([[I - A, -Bd], [C, Dd]])) "
                                    "== nx + nd, with I of size nx"), hint))
             return fail(f"your function says {what} meets the condition, but it does not",
-                        _hint(("a steady state of the augmented model must pin down both "
+                        tiered_hint(("a steady state of the augmented model must pin down both "
                                "x and d from y; test the whole block matrix",
                                "stack [I - A, -Bd] over [C, Dd] (note the minus sign and "
                                "I - A, not A) and compare its rank with nx + nd; with "
@@ -389,16 +384,16 @@ def check_slowest_time_constant(func: Callable[..., Any], hint: int = 1) -> bool
         fastest = float(-dt / np.log(z.min()))
         if abs(value - fastest) <= 1e-6 * fastest:
             return fail(f"for {what}, you give the time constant of the fastest pole",
-                        _hint(("the slowest pole is the one closest to the unit circle",
+                        tiered_hint(("the slowest pole is the one closest to the unit circle",
                                "use np.abs(kf.poles).max()"), hint))
         if abs(value - expected / dt) <= 1e-6 * expected / dt:
             return fail(f"for {what}, your time constant is in samples, not seconds",
-                        _hint(("multiply by the sample time", "tau = -dt / ln|z|"), hint))
+                        tiered_hint(("multiply by the sample time", "tau = -dt / ln|z|"), hint))
         if value < 0:
             return fail(f"for {what}, your time constant is negative",
-                        _hint(("ln|z| < 0 for a stable pole", "tau = -dt / ln|z|"), hint))
+                        tiered_hint(("ln|z| < 0 for a stable pole", "tau = -dt / ln|z|"), hint))
         return fail(f"for {what}, your time constant is not -dt / ln|z| of the slowest pole",
-                    _hint(("a pole z decays as |z|^k = exp(-k dt / tau)",
+                    tiered_hint(("a pole z decays as |z|^k = exp(-k dt / tau)",
                            "tau = -dt / np.log(np.abs(kf.poles).max()); the approximation "
                            "dt / (1 - |z|) is close for |z| near 1 but not equal"), hint))
     return succeed("your function gives the slowest time constant of each filter.")
@@ -455,7 +450,7 @@ def check_separation_loop(func: Callable[..., Any], hint: int = 1) -> bool:
         return False
     if not isinstance(got, ct.StateSpace):
         return fail(f"your function returned {type(got).__name__}; it should return a "
-                    "control.StateSpace (the closed loop)", _hint((
+                    "control.StateSpace (the closed loop)", tiered_hint((
                         "build it with ct.interconnect",
                         "ct.interconnect([plant, kf.as_statespace(plant.dt), gain], "
                         "inplist=[], outlist=plant.output_labels), with gain a static "
@@ -468,7 +463,7 @@ def check_separation_loop(func: Callable[..., Any], hint: int = 1) -> bool:
                     "return the result of ct.interconnect")
     if got.nstates != 2 * n:
         return fail(f"your closed loop has {got.nstates} states; plant and estimator "
-                    f"together have {2 * n}", _hint((
+                    f"together have {2 * n}", tiered_hint((
                         "include the estimator block, and the plant (not its state feedback)",
                         "feed the plant's y into the estimator and the estimator's "
                         "xhat into u = -K xhat; do not feed back the true state"), hint))
@@ -476,10 +471,10 @@ def check_separation_loop(func: Callable[..., Any], hint: int = 1) -> bool:
     expected = np.r_[reg, kf.poles]
     if not _same_poles(poles, expected):
         if _same_poles(poles, np.r_[np.linalg.eigvals(plant.A + plant.B @ K), kf.poles]):
-            return fail("your loop has positive feedback", _hint((
+            return fail("your loop has positive feedback", tiered_hint((
                 "the law is u = -K xhat", "the static block's D matrix is -K"), hint))
         return fail("the poles of your closed loop are not those of a plant with "
-                    "u = -K x(k|k)", _hint((
+                    "u = -K x(k|k)", tiered_hint((
                         "connect y -> estimator -> gain -> u, and u back into the "
                         "estimator too", "the estimator block has inputs [y; u]: its "
                         "u[i] inputs must receive the same torques as the plant"), hint))
