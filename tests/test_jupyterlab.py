@@ -329,6 +329,7 @@ LAB_CHAPTERS = {
     "03_inverse_kinematics": (True, False),
     "13_nonlinear_mpc": (False, True),
     "14_end_effector_tracking": (False, True),
+    "16_mpc_as_linear_controller": (False, False),  # a theory chapter: markup and figures
 }
 
 
