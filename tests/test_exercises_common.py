@@ -158,3 +158,32 @@ def test_close_accepts_exactly_the_errors_within_its_bound(values, rtol, fractio
     assert close(e, e, rtol=rtol)
     assert close(e + fraction * bound, e, rtol=rtol, atol=slack)
     assert not close(e + 2.0 * bound + 2 * slack, e, rtol=rtol, atol=slack)
+
+
+def test_grade_choice_gives_feedback_on_each_wrong_option(capsys):
+    from deltalib.exercises._common import grade_choice
+
+    options = {"a": "one", "b": "two", "c": "three"}
+    feedback = {"a": ("a is too small", "count again"), "c": ("c is too big", "halve it")}
+    kw = dict(options=options, correct="b", feedback=feedback, success="two it is")
+    assert grade_choice(" B ", **kw) is True
+    assert "two it is" in capsys.readouterr().out
+    assert grade_choice("a", **kw) is False
+    short = capsys.readouterr().out
+    assert "a is too small" in short and "count again" not in short
+    assert grade_choice("a", hint=2, **kw) is False
+    assert "count again" in capsys.readouterr().out
+    for junk in (None, 3, "z", ["b"]):
+        assert grade_choice(junk, **kw) is False
+        assert "a, b, c" in capsys.readouterr().out
+    with pytest.raises(ValueError, match="missing"):
+        grade_choice("a", options, "b", {"a": ("x", "y")}, success="")
+
+
+def test_miss_text_states_the_tolerance_but_not_the_answer():
+    from deltalib.exercises._common import miss_text
+
+    text = miss_text(1.0016 * 295.7, 295.7, rtol=1e-3)
+    assert text.startswith("too high by about 0.2 %") and "0.1 %" in text
+    assert "295" not in text
+    assert miss_text(0.9, 1.0, atol=0.05, unit=" deg").startswith("too low by about 0.1 deg")

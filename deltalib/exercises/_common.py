@@ -23,6 +23,8 @@ __all__ = [
     "close",
     "compare",
     "fail",
+    "grade_choice",
+    "miss_text",
     "resolve_robot",
     "succeed",
     "tiered_hint",
@@ -268,3 +270,101 @@ def choice_letter(answer: Any, options: dict[str, str]) -> str | None:
     if isinstance(answer, str) and answer.strip().lower() in options:
         return answer.strip().lower()
     return None
+
+
+def grade_choice(answer: Any, options: dict[str, str], correct: str,
+                 feedback: dict[str, tuple[str, str]], *, hint: Any = 1,
+                 success: str, name: str = "my_choice",
+                 first_hint: str = "reread the options and the section they refer to"
+                 ) -> bool:
+    """Grade a multiple-choice answer, with feedback on each wrong option.
+
+    The one shape of the book's conceptual questions: the student sets ``name`` to a
+    letter; a letter that is not an option gets a message listing the letters; a
+    wrong option gets why it is wrong (its first feedback string) and, with
+    ``hint=2``, the second, more detailed string; the right one gets ``success``.
+    The check never names the right letter.
+
+    Parameters
+    ----------
+    answer : Any
+        The student's answer (``"b"``, ``" B "``; anything else is refused with a
+        message).
+    options : dict of str to str
+        The options, keyed by lower-case letter.
+    correct : str
+        The right letter (a key of ``options``).
+    feedback : dict of str to (str, str)
+        For each wrong letter, (why it is wrong, a second-tier hint). Every wrong
+        option must have an entry.
+    hint : Any, default 1
+        The student's hint level; 2 gives the second-tier hint.
+    success : str
+        The confirmation printed for the right letter (it may explain why).
+    name : str, default "my_choice"
+        The variable the student sets, named in the messages.
+    first_hint : str, optional
+        The first-tier hint printed under a wrong option.
+
+    Returns
+    -------
+    bool
+        True for the right letter.
+
+    Raises
+    ------
+    ValueError
+        If ``correct`` is not an option or a wrong option has no feedback (a bug in
+        the check, not in the student's answer).
+    """
+    wrong = set(options) - {correct}
+    if correct not in options or wrong - set(feedback):
+        raise ValueError(f"grade_choice: correct={correct!r} must be an option and every "
+                         f"other option needs feedback (missing {sorted(wrong - set(feedback))})")
+    letter = choice_letter(answer, options)
+    letters = ", ".join(options)
+    if letter is None:
+        return fail(f"{name} should be one of the letters {letters}, got {answer!r:.40}",
+                    f'set {name} = "a" (or another letter: {letters})')
+    if letter != correct:
+        why, more = feedback[letter]
+        return fail(f"({letter}) is not it: {why}", more if hint == 2 else first_hint)
+    return succeed(success)
+
+
+def miss_text(got: float, expected: float, *, rtol: float = 0.0, atol: float = 0.0,
+              unit: str = "") -> str:
+    """How far a numeric answer is off, and what the check allows, without the answer.
+
+    A close-but-wrong answer deserves to know it is close and what the tolerance is;
+    printing the difference exactly would hand over the expected value (``got`` minus
+    the difference), so the size of the miss is rounded to one significant figure
+    and its direction is given in words.
+
+    Parameters
+    ----------
+    got, expected : float
+        The student's value and the reference.
+    rtol, atol : float
+        The check's tolerance: ``|got - expected| <= atol + rtol * |expected|``.
+    unit : str, optional
+        The unit of ``atol`` (and of the miss), e.g. ``" deg"``.
+
+    Returns
+    -------
+    str
+        For example ``"too high by about 0.2 % (the check allows 0.1 %)"``.
+    """
+    err = float(got) - float(expected)
+    side = "too high" if err > 0 else "too low"
+    allowed = []
+    if rtol > 0:
+        allowed.append(f"{100 * rtol:.2g} %")
+    if atol > 0:
+        allowed.append(f"{atol:.2g}{unit}")
+    allows = " + ".join(allowed) if allowed else "no error"
+    if float(expected) != 0 and rtol > 0:
+        size = f"{100 * abs(err) / abs(float(expected)):.1g} %"
+    else:
+        size = f"{abs(err):.1g}{unit}"
+    return f"{side} by about {size} (the check allows {allows})"
