@@ -262,7 +262,9 @@ def run_step(step_deg: ArrayLike, duration: float = 3.0, *,
     input_disturbance : array_like (3,) or callable, optional
         Torque added to the plant input in N m (see :func:`deltalib.simulation.simulate`).
     x0 : array_like (6,), optional
-        Initial state of the plant (in the paper's coordinates).
+        Initial state of the plant (in the paper's coordinates). The controller does
+        not know it: like a real controller it starts its estimate from the first
+        measurement (see Notes).
     record : bool, default False
         Also return the :class:`~deltalib.simulation.Recorder` around the controller.
     **controller_kwargs
@@ -272,12 +274,48 @@ def run_step(step_deg: ArrayLike, duration: float = 3.0, *,
     Returns
     -------
     SimulationResult, or (SimulationResult, Recorder) if ``record``
+
+    Notes
+    -----
+    The controller's estimate starts from the first measurement ``y(0) = C x0``, not
+    from the nominal point: its predicted state is the least-squares (minimum-norm)
+    plant state that explains ``y(0)``, which for the paper's model (outputs = joint
+    angles) is the robot at rest at the measured angles, with a zero disturbance
+    estimate. Starting from zero instead would make the first innovation the whole
+    initial angle, explained by a large bogus disturbance. Without ``x0`` both are
+    zero.
     """
     ref = _reference(step_deg)
-    rec = Recorder(controller(**controller_kwargs))
-    result = simulate(paper_model(), rec, ref, duration, input_disturbance=input_disturbance,
-                      x0=x0, output_unit="deg", input_unit="N m")
+    plant = paper_model()
+    mpc = controller(**controller_kwargs)
+    rec = Recorder(mpc)
+    rec.reset()
+    mpc.reset(x_pred=_state_from_measurement(mpc, plant.C @ _start(x0, plant.nstates)))
+    result = simulate(plant, rec, ref, duration, input_disturbance=input_disturbance,
+                      x0=x0, output_unit="deg", input_unit="N m", reset=False)
     return (result, rec) if record else result
+
+
+def _start(x0: ArrayLike | None, nx: int) -> NDArray[np.float64]:
+    """The plant's initial state as an array (zeros for None; simulate checks it)."""
+    if x0 is None:
+        return np.zeros(nx)
+    try:
+        x = np.asarray(x0, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        return np.zeros(nx)  # simulate raises the readable error
+    return x if x.shape == (nx,) and np.all(np.isfinite(x)) else np.zeros(nx)
+
+
+def _state_from_measurement(mpc: Any, y0: ArrayLike) -> NDArray[np.float64]:
+    """The plant state, as a deviation from nominal, that explains ``y0`` with least norm.
+
+    ``argmin ||x||`` subject to ``C_plant x = y0 - y_nominal`` (a least-squares fit if
+    no state does), by :func:`numpy.linalg.lstsq`.
+    """
+    c_plant = np.asarray(mpc.C)[:, : mpc.nx_plant]
+    dy = np.asarray(y0, dtype=float) - np.asarray(mpc.y_nominal, dtype=float)
+    return np.linalg.lstsq(c_plant, dy, rcond=None)[0]
 
 
 @dataclass(frozen=True)
