@@ -52,7 +52,15 @@ from numpy.typing import ArrayLike, NDArray
 from .dynamics import gravity_torque, inverse_dynamics, jacobian_derivative
 from .kinematics import ik, jacobian, sample_workspace
 from .linear import linearize
-from .mpc import KalmanFilter, LinearMPC, MPCSolverError, augmented_model, prediction_matrices
+from .mpc import (
+    KalmanFilter,
+    LinearMPC,
+    MPCSolverError,
+    augmented_model,
+    covariance_predict,
+    covariance_update,
+    prediction_matrices,
+)
 from .robot import DeltaRobot
 from .simulation import StepLog
 from .trajectory import CartesianPath, joint_reference
@@ -388,7 +396,7 @@ def _seed_estimator(mpc: LinearMPC, plant_state: NDArray, u_prev: NDArray) -> No
 
 # ------------------------------------------------------------------ the LTV MPC core
 class _LTVCore:
-    """A linear time-varying MPC re-linearised at rest along the way (written by hand).
+    """A linear time-varying MPC re-linearised at rest along the way.
 
     The same cost, limits and input-disturbance model as LinearMPC, but the model
     ``(A_k, B_k)`` changes: at every re-linearisation the robot is linearised at rest at
@@ -399,7 +407,9 @@ class _LTVCore:
     rebuilt; the QP is then solved by DAQP from scratch (a new Hessian cannot reuse the
     old factorisation). The augmented model is :func:`deltalib.mpc.augmented_model`'s.
     The estimator is a time-varying Kalman filter on the same model (the covariance is
-    propagated every step, because the model changes), started from the covariance of
+    propagated every step, because the model changes, with
+    :func:`deltalib.mpc.covariance_update` and :func:`deltalib.mpc.covariance_predict`),
+    started from the covariance of
     the steady-state :class:`deltalib.mpc.KalmanFilter` at the design pose (the same
     filter, with the same noise model, that LinearMPC uses).
     """
@@ -474,10 +484,8 @@ class _LTVCore:
             self.u_prev = np.clip(gravity_torque(self.robot, y), self.u_min, self.u_max)
             self.started = True
         # measurement update
-        S = self.C @ self.P @ self.C.T + self.Rn
-        K = self.P @ self.C.T @ np.linalg.inv(S)
-        self.x = self.x + K @ (y - self.x[:3])
-        self.P = (np.eye(9) - K @ self.C) @ self.P
+        self.P, gain = covariance_update(self.P, self.C, self.Rn)
+        self.x = self.x + gain @ (y - self.x[:3])
         # re-linearise
         if self.k % self.every == 0:
             theta_l = self.x[:3].copy() if self.at == "measurement" else R[0].copy()
@@ -503,7 +511,7 @@ class _LTVCore:
         xd_next = self.A @ xd + self.B @ (u - self.tau_l)
         self.x = xd_next
         self.x[:3] += self.theta_l
-        self.P = self.A @ self.P @ self.A.T + self._process_noise()
+        self.P = covariance_predict(self.P, self.A, self._process_noise())
         self.u_prev = u
         self.k += 1
         return u
@@ -600,12 +608,13 @@ class RobotMPC:
     condensed prediction (:func:`deltalib.mpc.prediction_matrices`) and a small QP
     solved by DAQP; its estimator starts from the covariance of the steady-state
     :class:`deltalib.mpc.KalmanFilter` at the design pose and then propagates the
-    covariance with the changing model (a time-varying filter, the few lines of the
-    Riccati recursion). Rebuilding a whole LinearMPC every step would also redo its
-    steady-state Kalman design (a Riccati equation, about 25 ms) and lose the
-    estimator state. What it costs per step is the re-linearisation (mass matrix and
-    gravity stiffness), a 9 x 9 matrix exponential, the condensed matrices, and a QP
-    solved without reusing the Hessian's factorisation.
+    covariance with the changing model (a time-varying filter:
+    :func:`deltalib.mpc.covariance_update` and :func:`deltalib.mpc.covariance_predict`).
+    Rebuilding a whole LinearMPC every step would also redo its steady-state Kalman
+    design (a Riccati equation, about 25 ms) and lose the estimator state. What it
+    costs per step is the re-linearisation (mass matrix and gravity stiffness), a
+    9 x 9 matrix exponential, the condensed matrices, and a QP solved without reusing
+    the Hessian's factorisation.
 
     *Records.* Each step's wall-clock time and disturbance estimate go to a
     :class:`~deltalib.simulation.StepLog` (:attr:`log`), the same recorder that

@@ -262,3 +262,51 @@ def test_step_methods_check_shapes():
         pbh_unobservable_modes(np.ones((2, 3)), np.ones((1, 3)))
     with pytest.raises(ValueError, match="tol must be positive"):
         pbh_unobservable_modes(np.eye(2), np.ones((1, 2)), tol=0.0)
+
+
+# ------------------------------------------------------------------ time-varying steps
+@settings(max_examples=40, deadline=None)
+@given(systems)
+def test_the_covariance_recursion_converges_to_the_steady_state_filter(system):
+    from deltalib.mpc import covariance_predict, covariance_update
+
+    A, B, C, G, Q, R = system
+    try:
+        kf = KalmanFilter(A, C, Q, R, B=B, noise_input=G)
+    except ValueError:  # a draw without a stabilising filter: nothing to converge to
+        return
+    if np.abs(kf.poles).max() > 0.98:  # too slow to converge in a few hundred steps
+        return
+    W = G @ Q @ G.T
+    P = 10.0 * np.eye(A.shape[0])
+    for _ in range(600):
+        P_post, M = covariance_update(P, C, R)
+        P = covariance_predict(P_post, A, W)
+    scale = max(1.0, np.abs(kf.covariance).max())
+    assert np.abs(P - kf.covariance).max() <= 1e-7 * scale
+    assert np.allclose(M, kf.gain, atol=1e-7 * max(1.0, np.abs(kf.gain).max()))
+
+
+@settings(max_examples=40, deadline=None)
+@given(systems)
+def test_joseph_form_equals_the_short_form_and_stays_symmetric(system):
+    from deltalib.mpc import covariance_update
+
+    A, _, C, G, Q, R = system
+    P = G @ Q @ G.T + np.eye(A.shape[0])
+    post, M = covariance_update(P, C, R)
+    short = (np.eye(A.shape[0]) - M @ C) @ P
+    assert np.allclose(post, short, atol=1e-9 * np.abs(P).max())
+    assert np.array_equal(post, post.T)
+    assert np.linalg.eigvalsh(post).min() >= -1e-9 * np.abs(P).max()
+
+
+def test_covariance_steps_name_themselves_in_their_errors():
+    from deltalib.mpc import covariance_predict, covariance_update
+
+    with pytest.raises(ValueError, match="covariance_update: P must be"):
+        covariance_update(np.eye(2), np.ones((1, 3)), np.eye(1))
+    with pytest.raises(ValueError, match="covariance_predict"):
+        covariance_predict(np.eye(2), np.eye(3), np.eye(2))
+    with pytest.raises(TypeError, match="covariance_predict: A"):
+        covariance_predict(np.eye(2), "A", np.eye(2))

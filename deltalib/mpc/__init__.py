@@ -19,7 +19,12 @@ The modules, in the order chapters 10-12 and 16-18 teach them:
 """
 
 from .controller import LinearMPC
-from .estimator import KalmanFilter, pbh_unobservable_modes
+from .estimator import (
+    KalmanFilter,
+    covariance_predict,
+    covariance_update,
+    pbh_unobservable_modes,
+)
 from .formulation import (
     CondensedQP,
     PredictionMatrices,
@@ -70,6 +75,8 @@ __all__ = [
     "chebyshev_center",
     "closed_loop",
     "condense",
+    "covariance_predict",
+    "covariance_update",
     "disk_margin",
     "input_loop",
     "lifted_prediction",

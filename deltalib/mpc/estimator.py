@@ -20,6 +20,11 @@ The error ``x(k) - x(k|k-1)`` decays with the eigenvalues of ``A - L C``, the
 estimator's poles. The design needs ``(A, C)`` detectable: every eigenvalue that the
 outputs cannot see (the PBH rank test, :func:`pbh_unobservable_modes`) must lie
 inside the unit circle.
+
+When the model changes from step to step (the LTV controller of chapter 13), the
+filter has no steady state; :func:`covariance_update` and :func:`covariance_predict`
+are the two steps of the covariance recursion it then runs, from which the
+steady-state ``P`` above is the fixed point.
 """
 
 from __future__ import annotations
@@ -28,26 +33,27 @@ import control as ct
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["KalmanFilter", "pbh_unobservable_modes"]
+__all__ = ["KalmanFilter", "covariance_predict", "covariance_update",
+           "pbh_unobservable_modes"]
 
 
-def _matrix(value: ArrayLike, name: str) -> NDArray[np.float64]:
+def _matrix(value: ArrayLike, name: str, where: str = "KalmanFilter") -> NDArray[np.float64]:
     """Return ``value`` as a finite 2-D float array, or raise ValueError naming it."""
     try:
         arr = np.array(value, dtype=float)
     except (TypeError, ValueError) as exc:  # not numbers: a wrong type (house policy)
         raise TypeError(
-            f"KalmanFilter: {name} must be a real matrix (array_like of numbers), got "
+            f"{where}: {name} must be a real matrix (array_like of numbers), got "
             f"{type(value).__name__} {value!r:.60}"
         ) from exc
     if arr.ndim == 0:
         arr = arr.reshape(1, 1)
     if arr.ndim != 2:
         raise ValueError(
-            f"KalmanFilter: {name} must be a 2-D matrix, got an array of shape {arr.shape}"
+            f"{where}: {name} must be a 2-D matrix, got an array of shape {arr.shape}"
         )
     if not np.all(np.isfinite(arr)):
-        raise ValueError(f"KalmanFilter: {name} contains inf or nan; give finite numbers")
+        raise ValueError(f"{where}: {name} contains inf or nan; give finite numbers")
     return arr
 
 
@@ -149,6 +155,83 @@ def pbh_unobservable_modes(
         deficiency = int(np.sum(sv <= tol * scale))
         modes.extend([lam] * min(deficiency, int(group.sum())))
     return np.array(modes, dtype=complex)
+
+
+def covariance_update(P: ArrayLike, C: ArrayLike, R: ArrayLike
+                      ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The measurement update of a Kalman filter's covariance, and its gain.
+
+    ``M = P C^T (C P C^T + R)^{-1}`` and the posterior covariance in Joseph's form,
+    ``(I - M C) P (I - M C)^T + M R M^T``, which equals ``(I - M C) P`` in exact
+    arithmetic but stays symmetric and positive semidefinite in floating point
+    (written here because neither python-control nor scipy offers one filter step).
+
+    Parameters
+    ----------
+    P : array_like, shape (n, n)
+        The prior covariance of ``x(k) - x(k|k-1)``.
+    C : array_like, shape (ny, n)
+        The output matrix at this step.
+    R : array_like, shape (ny, ny)
+        The measurement-noise covariance (positive definite).
+
+    Returns
+    -------
+    P_post : ndarray, shape (n, n)
+        The covariance of ``x(k) - x(k|k)``.
+    M : ndarray, shape (n, ny)
+        The measurement-update gain: ``x(k|k) = x(k|k-1) + M (y - C x(k|k-1))``.
+
+    Raises
+    ------
+    TypeError
+        If a matrix is not numbers.
+    ValueError
+        If the shapes do not fit.
+    """
+    P, C, R = (_matrix(v, k, "covariance_update") for v, k in ((P, "P"), (C, "C"), (R, "R")))
+    n = P.shape[0]
+    if P.shape != (n, n) or C.shape[1:] != (n,) or R.shape != (C.shape[0],) * 2:
+        raise ValueError(f"covariance_update: P must be (n, n), C (ny, n) and R (ny, ny); "
+                         f"got {P.shape}, {C.shape} and {R.shape}")
+    S = C @ P @ C.T + R
+    M = np.linalg.solve(S.T, (P @ C.T).T).T
+    IMC = np.eye(n) - M @ C
+    post = IMC @ P @ IMC.T + M @ R @ M.T
+    return 0.5 * (post + post.T), M
+
+
+def covariance_predict(P: ArrayLike, A: ArrayLike, W: ArrayLike) -> NDArray[np.float64]:
+    """The time update of a Kalman filter's covariance, ``A P A^T + W``.
+
+    Parameters
+    ----------
+    P : array_like, shape (n, n)
+        The covariance of ``x(k) - x(k|k)``.
+    A : array_like, shape (n, n)
+        The state matrix of the step from ``k`` to ``k + 1``.
+    W : array_like, shape (n, n)
+        The process noise in the state, ``G Q G^T``.
+
+    Returns
+    -------
+    ndarray, shape (n, n)
+        The prior covariance of ``x(k+1) - x(k+1|k)`` (symmetrised).
+
+    Raises
+    ------
+    TypeError
+        If a matrix is not numbers.
+    ValueError
+        If the shapes do not fit.
+    """
+    P, A, W = (_matrix(v, k, "covariance_predict") for v, k in ((P, "P"), (A, "A"), (W, "W")))
+    n = P.shape[0]
+    if P.shape != (n, n) or A.shape != (n, n) or W.shape != (n, n):
+        raise ValueError(f"covariance_predict: P, A and W must be ({n}, {n}); got "
+                         f"{P.shape}, {A.shape} and {W.shape}")
+    prior = A @ P @ A.T + W
+    return 0.5 * (prior + prior.T)
 
 
 class KalmanFilter:
