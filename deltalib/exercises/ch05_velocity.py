@@ -2,11 +2,16 @@
 
 * :func:`check_jacobian_fd` -- a finite-difference Jacobian of ``fk``;
 * :func:`check_holding_torque` -- the joint torques that hold a payload, ``tau = J^T f``;
-* :func:`check_platform_speed` -- the fastest platform speed when every motor may
-  turn at a given speed.
+* :func:`check_stretched_arm_choice` -- a conceptual choice: what a force along a
+  stretched arm costs near a serial singularity (feedback on each option);
+* :func:`check_platform_speed` -- a function that gives the fastest platform speed when
+  every motor may turn at a given speed, checked on several robots, poses and speeds.
 
 Every check draws its test poses from the robot's workspace
-(:func:`~deltalib.kinematics.sample_workspace`), so it works for any preset.
+(:func:`~deltalib.kinematics.sample_workspace`), so it works for any preset. Each
+prints ``Correct: ...`` and returns True, or prints ``Not yet: ...`` and a ``Hint:
+...`` and returns False; none raises on a wrong answer, and none prints the expected
+value. ``hint=2`` gives a more detailed hint than the default ``hint=1``.
 """
 
 from __future__ import annotations
@@ -21,9 +26,25 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..kinematics import jacobian, sample_workspace
 from ..robot import DeltaRobot
-from ._common import array_or_none, call_student, close, compare, fail, resolve_robot, succeed
+from ._common import (
+    array_or_none,
+    call_student,
+    close,
+    fail,
+    grade_choice,
+    miss_text,
+    resolve_robot,
+    succeed,
+    tiered_hint,
+)
 
-__all__ = ["check_holding_torque", "check_jacobian_fd", "check_platform_speed"]
+__all__ = [
+    "STRETCHED_ARM_OPTIONS",
+    "check_holding_torque",
+    "check_jacobian_fd",
+    "check_platform_speed",
+    "check_stretched_arm_choice",
+]
 
 
 def _test_poses(robot: DeltaRobot, n: int, seed: int) -> NDArray[np.float64]:
@@ -35,8 +56,23 @@ def _deg(theta: NDArray[np.float64]) -> str:
     return np.array2string(np.degrees(theta), precision=1) + " deg"
 
 
+def _shape_problem(got: Any, shape: tuple[int, ...], name: str, at: str) -> str | None:
+    """What is wrong with the form of an answer (None, not numbers, shape), or None."""
+    if got is None:
+        return f"{name} {at} is None: did you forget to return it?"
+    g = array_or_none(got)
+    if g is None:
+        return f"{name} {at} should be numbers, got {type(got).__name__}"
+    if g.shape != shape:
+        return f"{name} {at} has shape {g.shape}, expected {shape}"
+    if not np.all(np.isfinite(g)):
+        return f"{name} {at} contains NaN or inf"
+    return None
+
+
+# ------------------------------------------------------------------ Jacobian
 def check_jacobian_fd(func: Callable[[DeltaRobot, NDArray[np.float64]], ArrayLike],
-                      robot: DeltaRobot | None = None) -> bool:
+                      robot: DeltaRobot | None = None, hint: int = 1) -> bool:
     """Check a finite-difference Jacobian of the forward kinematics.
 
     The student's ``func(robot, theta)`` must return the (3, 3) matrix ``J`` with
@@ -52,6 +88,8 @@ def check_jacobian_fd(func: Callable[[DeltaRobot, NDArray[np.float64]], ArrayLik
         ``func(robot, theta) -> array of shape (3, 3)``.
     robot : DeltaRobot or str, optional
         The robot to test on (default: the book's default robot).
+    hint : int, optional
+        1 (default) for a short hint, 2 for a detailed one.
 
     Returns
     -------
@@ -66,46 +104,55 @@ def check_jacobian_fd(func: Callable[[DeltaRobot, NDArray[np.float64]], ArrayLik
         ok, got = call_student(func, robot, theta.copy(), what="your Jacobian function")
         if not ok:
             return False
-        expected = jacobian(robot, theta)
-        g = array_or_none(got)
         at = f"at theta = {_deg(theta)}"
-        if g is not None and g.shape == (3, 3) and np.all(np.isfinite(g)):
-            if np.allclose(g, expected, atol=1e-6, rtol=1e-5):
-                continue
-            err = float(np.max(np.abs(g - expected)))
-            if close(g, expected.T, rtol=1e-3):
-                hint = ("your matrix is the transpose of J: column j must hold "
-                        "d p / d theta_j, e.g. J[:, j] = (fk(theta + h e_j) - "
-                        "fk(theta - h e_j)) / (2 h)")
-            elif close(g, -expected, rtol=1e-3):
-                hint = ("your matrix has the wrong sign: divide fk(theta + h e_j) - "
-                        "fk(theta - h e_j) by +2 h (the plus step comes first)")
-            elif close(g, expected * math.pi / 180, rtol=1e-3):
-                hint = ("your matrix is in m per degree: theta and the step h are in "
-                        "radians, so do not convert")
-            elif close(g, expected * 1e3, rtol=1e-3):
-                hint = "your matrix is in mm/rad: fk returns metres, keep J in m/rad"
-            elif close(g, expected, rtol=2e-2):
-                hint = (f"you are close (largest error {err:.2g} m/rad) but not accurate "
-                        "enough: use central differences (fk(theta + h e_j) - fk(theta - "
-                        "h e_j)) / (2 h), whose error shrinks like h**2, with h about "
-                        "1e-6 to 1e-4 rad")
-            else:
-                hint = ("perturb one joint at a time: theta_plus = theta.copy(); "
-                        "theta_plus[j] += h, and divide the change of fk by the step")
+        problem = _shape_problem(got, (3, 3), "your Jacobian", at)
+        if problem:
+            return fail(problem, tiered_hint((
+                "return a numpy array of shape (3, 3)",
+                "one column per joint, one row per coordinate x, y, z, in m/rad"), hint))
+        g = np.asarray(got, dtype=float)
+        expected = jacobian(robot, theta)
+        if np.allclose(g, expected, atol=1e-6, rtol=0.0):
+            continue
+        if close(g, expected.T, rtol=1e-3):
+            return fail(f"your Jacobian {at} is the transpose of J", tiered_hint((
+                "rows and columns are swapped",
+                "p_dot = J theta_dot multiplies theta_dot_j by column j, so the derivative "
+                "with respect to theta_j fills jac[:, j]"), hint))
+        if close(g, -expected, rtol=1e-3):
+            return fail(f"your Jacobian {at} has the wrong sign", tiered_hint((
+                "every entry has the right size and the opposite sign",
+                "the difference is fk at the plus step minus fk at the minus step, divided "
+                "by a positive step"), hint))
+        if close(g, expected * math.pi / 180, rtol=1e-3):
+            return fail(f"your Jacobian {at} is in m per degree", tiered_hint((
+                "the check wants m/rad",
+                "theta and the step h are in radians already: do not convert"), hint))
+        if close(g, expected * 1e3, rtol=1e-3):
+            return fail(f"your Jacobian {at} is in mm/rad", tiered_hint((
+                "the check wants m/rad", "fk returns metres: do not scale it"), hint))
+        err = np.abs(g - expected)
+        col = int(np.argmax(err.max(axis=0)))
+        if close(g, expected, rtol=2e-2):
             return fail(
-                f"your Jacobian {at} is\n{np.array2string(g, precision=5)}\nbut J is\n"
-                f"{np.array2string(expected, precision=5)} (m/rad; largest difference "
-                f"{err:.3g})",
-                hint,
-            )
-        return compare(got, expected, name="your Jacobian", at=at, atol=1e-6,
-                       hint="return a numpy array of shape (3, 3): "
-                            "one column per joint, one row per coordinate x, y, z")
+                f"your Jacobian {at} is close but not accurate enough: its largest error "
+                f"is about {float(err.max()):.0e} m/rad, in column {col} (the check allows "
+                "1e-6 m/rad)",
+                tiered_hint((
+                    "the truncation error of your difference is too large",
+                    "a central difference, stepping both ways, has an error that shrinks "
+                    "like h**2; a one-sided one only like h (see the step figure)"), hint))
+        return fail(f"your Jacobian {at} is not J: column {col} differs most",
+                    tiered_hint((
+                        "column j is the change of the platform position when only theta_j "
+                        "moves, divided by the size of that move",
+                        "perturb one joint at a time, leave the other two unchanged, and "
+                        "divide the change of fk by the total step"), hint))
     return succeed("your finite-difference Jacobian agrees with deltalib's J = J_x^-1 J_theta "
                    "at 4 poses of the workspace (to 1e-6 m/rad).")
 
 
+# ------------------------------------------------------------------ holding torque
 def _holding(robot: DeltaRobot, theta: NDArray[np.float64], mass: float) -> NDArray[np.float64]:
     force = np.array([0.0, 0.0, mass * robot.gravity])  # the platform pushes up
     return jacobian(robot, theta).T @ force
@@ -113,7 +160,7 @@ def _holding(robot: DeltaRobot, theta: NDArray[np.float64], mass: float) -> NDAr
 
 def check_holding_torque(
     func: Callable[[DeltaRobot, NDArray[np.float64], float], ArrayLike],
-    robot: DeltaRobot | None = None,
+    robot: DeltaRobot | None = None, hint: int = 1,
 ) -> bool:
     """Check the joint torques that hold a payload still, ``tau = J^T f``.
 
@@ -121,7 +168,8 @@ def check_holding_torque(
     (N m, shape (3,)) that the motors apply, in addition to what they need for the
     robot's own weight, to hold a payload of ``mass`` kg still at the pose ``theta``.
     The motors must make the platform push *up* on the payload with
-    ``f = (0, 0, mass * robot.gravity)``, so ``tau = J^T f``.
+    ``f = (0, 0, mass * robot.gravity)``, so ``tau = J^T f``. Compared at three poses
+    and masses to 1e-6 relative.
 
     Parameters
     ----------
@@ -129,6 +177,8 @@ def check_holding_torque(
         ``func(robot, theta, mass) -> array of shape (3,)``, in N m.
     robot : DeltaRobot or str, optional
         The robot to test on (default: the book's default robot).
+    hint : int, optional
+        1 (default) for a short hint, 2 for a detailed one.
 
     Returns
     -------
@@ -144,100 +194,202 @@ def check_holding_torque(
         ok, got = call_student(func, robot, theta.copy(), mass, what="your torque function")
         if not ok:
             return False
+        at = f"at theta = {_deg(theta)} with a {mass} kg payload"
+        problem = _shape_problem(got, (3,), "your torques", at)
+        if problem:
+            return fail(problem, tiered_hint((
+                "return a numpy array of shape (3,): one torque per joint, in N m",
+                "J^T f is a 3 x 3 matrix times a 3-vector"), hint))
+        g = np.asarray(got, dtype=float)
         expected = _holding(robot, theta, mass)
+        if np.allclose(g, expected, atol=1e-9, rtol=1e-6):
+            continue
         jac = jacobian(robot, theta)
         f_up = np.array([0.0, 0.0, mass * robot.gravity])
-        g = array_or_none(got)
-        at = f"at theta = {_deg(theta)} with a {mass} kg payload"
-        if g is not None and g.shape == (3,) and np.all(np.isfinite(g)):
-            if np.allclose(g, expected, atol=1e-9, rtol=1e-6):
-                continue
-            if close(g, -expected, rtol=1e-3):
-                hint = ("the sign is reversed: the weight (0, 0, -m g) pulls the platform "
-                        "down, so the motors must make it push up, f = (0, 0, +m g); "
-                        "equivalently tau = -J^T (weight)")
-            elif close(g, jac @ f_up, rtol=1e-3) or close(g, -(jac @ f_up), rtol=1e-3):
-                hint = ("use the transpose: p_dot = J theta_dot maps joint speeds to "
-                        "platform speeds, so forces map back with tau = J.T @ f")
-            elif close(g, expected / mass, rtol=1e-3):
-                hint = "multiply by the payload mass: f = (0, 0, mass * robot.gravity)"
-            elif close(g, expected / robot.gravity, rtol=1e-3):
-                hint = "f is a force in N: multiply the mass by robot.gravity"
-            else:
-                hint = ("build the force the platform must exert, f = (0, 0, mass * "
-                        "robot.gravity), and map it to the joints with jacobian(robot, "
-                        "theta).T @ f")
-            return fail(
-                f"your torques {at} are {np.array2string(g, precision=4)} N m, expected "
-                f"{np.array2string(expected, precision=4)} N m",
-                hint,
-            )
-        return compare(got, expected, name="your torque vector", at=at, unit=" N m",
-                       hint="return a numpy array of shape (3,): one torque per joint, in N m")
+        if close(g, -expected, rtol=1e-3):
+            return fail(f"your torques {at} have the wrong sign", tiered_hint((
+                "f is the force the platform exerts on the payload, not the payload's "
+                "weight",
+                "the weight pulls down, so the platform must push up: f points along +z"),
+                hint))
+        if close(g, jac @ f_up, rtol=1e-3) or close(g, -(jac @ f_up), rtol=1e-3):
+            return fail(f"your torques {at} use J where J^T belongs", tiered_hint((
+                "use the transpose",
+                "J maps joint speeds to platform speeds; by virtual work forces map back "
+                "to torques with the transpose"), hint))
+        if close(g, expected / mass, rtol=1e-3):
+            return fail(f"your torques {at} do not grow with the payload's mass",
+                        tiered_hint(("the force depends on the mass",
+                                     "the weight of the payload is its mass times g"), hint))
+        if close(g, expected / robot.gravity, rtol=1e-3):
+            return fail(f"your torques {at} are in kg m, not N m", tiered_hint((
+                "f is a force in N", "multiply the mass by robot.gravity"), hint))
+        return fail(f"your torques {at} do not hold the payload", tiered_hint((
+            "build the force the platform exerts on the payload, then map it to the joints",
+            "the force is vertical and as large as the payload's weight; forces map to "
+            "torques as in the Forces paragraph (virtual work)"), hint))
     return succeed("tau = J^T f: the torques hold the payload at 3 poses of the workspace.")
 
 
+# ------------------------------------------------------------------ the stretched arm
+#: The options of :func:`check_stretched_arm_choice`: what a force along a stretched
+#: arm costs in motor torque near a serial (type I) singularity.
+STRETCHED_ARM_OPTIONS: dict[str, str] = {
+    "a": "It grows without bound: the motors can no longer resist a force along the arm.",
+    "b": "It tends to zero: the straight arm carries the force like a column, and the "
+         "platform, for the same reason, can hardly move along that line.",
+    "c": "It stays about the same: a type I singularity affects the speeds of the "
+         "platform, not the forces.",
+    "d": "It is the same for a force in any direction; only the speeds depend on the "
+         "direction.",
+}
+
+_STRETCHED_FEEDBACK = {
+    "a": ("that is the parallel (type II) singularity, where J blows up. At a type I pose "
+          "a column of J vanishes, so its smallest singular value goes to zero, and "
+          "tau = J^T f with f along that direction shrinks with it",
+          "write J = U S V^T and compute J^T f for f along the left singular vector of "
+          "the smallest singular value"),
+    "c": ("J^T has the same singular values as J: the direction in which the platform "
+          "loses speed is the one in which a force costs the least torque",
+          "compare the singular values of J and of J^T"),
+    "d": ("the torque per newton, |J^T f| / |f|, ranges from the smallest to the largest "
+          "singular value of J over the directions of f, a factor kappa apart",
+          "compute np.linalg.norm(J.T @ f) for f along each left singular vector of J"),
+}
+
+
+def check_stretched_arm_choice(answer: Any, hint: int = 1) -> bool:
+    """Check the choice among :data:`STRETCHED_ARM_OPTIONS` (a letter).
+
+    Parameters
+    ----------
+    answer : str
+        ``"a"``, ``"b"``, ``"c"`` or ``"d"`` (case and spaces ignored).
+    hint : int, optional
+        1 (default) for a short hint, 2 for a detailed one.
+
+    Returns
+    -------
+    bool
+        True for the right letter.
+    """
+    return grade_choice(
+        answer, STRETCHED_ARM_OPTIONS, "b", _STRETCHED_FEEDBACK, hint=hint,
+        success="along the stretched arm the smallest singular value of J goes to zero, "
+                "and J^T u_min = sigma_min v_min: the arm carries the force and the motors "
+                "need almost no torque. Slow and strong are the same direction.",
+        first_hint="use tau = J^T f and the singular values of J at the type I pose")
+
+
+# ------------------------------------------------------------------ fastest speed
 def _fastest(robot: DeltaRobot, theta: NDArray[np.float64], omega: float) -> float:
     jac = jacobian(robot, theta)
     corners = np.array(list(itertools.product((-1.0, 1.0), repeat=3)))
     return float(np.max(np.linalg.norm(corners @ jac.T, axis=1)) * omega)
 
 
-def check_platform_speed(value: Any, robot: DeltaRobot | None = None,
-                         theta: ArrayLike | None = None, omega: float = 1.0) -> bool:
-    """Check the fastest platform speed when each motor may turn at up to ``omega``.
+def _speed_cases(robot: DeltaRobot) -> list[tuple[DeltaRobot, NDArray[np.float64], float]]:
+    """(robot, theta, omega): the given robot at three poses, and every other preset."""
+    cases = [(robot, th, w) for th, w in zip(_test_poses(robot, 3, seed=7), (1.0, 3.0, 0.5),
+                                             strict=True)]
+    for name in DeltaRobot.PRESETS:
+        other = DeltaRobot.preset(name)
+        if other != robot:
+            cases.append((other, _test_poses(other, 1, seed=8)[0], 2.0))
+    return cases
 
-    With ``|theta_dot_i| <= omega`` for each motor independently, the joint speeds
-    fill a cube; the platform speed ``|J theta_dot|`` is a convex function of them,
-    so its largest value sits at one of the cube's 8 corners.
+
+def check_platform_speed(func: Any, robot: DeltaRobot | None = None,
+                         hint: int = 1) -> bool:
+    """Check a function giving the fastest platform speed under per-motor speed limits.
+
+    The student's ``func(robot, theta, omega)`` must return the largest platform speed
+    ``|J theta_dot|`` in m/s over all joint speeds with ``|theta_dot_i| <= omega`` for
+    each motor independently. The joint speeds fill a cube; the platform speed is a
+    convex function of them, so its largest value sits at one of the cube's 8 corners.
+    It is checked on the given robot at three poses and speeds, and on the other
+    presets, to 0.1 %. A number (an answer for one pose) does not pass.
 
     Parameters
     ----------
-    value : float
-        The student's answer: the largest platform speed, in m/s.
+    func : callable
+        ``func(robot, theta, omega) -> float``, in m/s.
     robot : DeltaRobot or str, optional
-        The robot (default: the book's default robot).
-    theta : array_like, shape (3,), optional
-        The pose in rad (default: ``(0, 0, 0)``).
-    omega : float, default 1.0
-        The speed limit of each motor, in rad/s.
+        The robot of the notebook (default: the book's default robot).
+    hint : int, optional
+        1 (default) for a short hint, 2 for a detailed one.
 
     Returns
     -------
     bool
-        True if ``value`` agrees to 0.1 %; otherwise False, after printing what
-        differs and a hint.
+        True if the speed agrees in every case; otherwise False, after printing what
+        differs, for which case, and a hint.
     """
     robot = resolve_robot(robot)
     if robot is None:
         return False
-    theta = np.zeros(3) if theta is None else np.asarray(theta, dtype=float)
-    expected = _fastest(robot, theta, omega)
-    at = f"at theta = {_deg(theta)} with omega = {omega} rad/s"
-    if value is None:
-        return fail(f"your answer {at} is None: assign a number to the variable",
-                    "compute it, e.g. with a loop over the 8 sign patterns of theta_dot")
-    arr = array_or_none(value)
-    if arr is None or arr.size != 1 or not np.all(np.isfinite(arr)):
-        return fail(f"your answer {at} should be one finite number in m/s, got {value!r}",
-                    "give the speed |p_dot| as a float, not the velocity vector")
-    got = float(arr.reshape(()))
-    if abs(got - expected) <= 1e-3 * expected:
-        return succeed(f"the fastest platform speed {at} is {expected:.4g} m/s "
-                       f"({1e3 * expected:.0f} mm/s).")
-    jac = jacobian(robot, theta)
-    column = omega * float(np.max(np.linalg.norm(jac, axis=0)))
-    ball = omega * float(np.linalg.norm(jac, 2))
-    if abs(got - 1e3 * expected) <= 1e-3 * 1e3 * expected:
-        hint = "that is in mm/s: give the answer in m/s"
-    elif abs(got - column) <= 1e-3 * column:
-        hint = ("that is the speed when only one motor turns; all three may turn at once, "
-                "each at +omega or -omega")
-    elif abs(got - ball) <= 1e-3 * ball:
-        hint = ("omega times the largest singular value is the fastest speed for "
-                "|theta_dot| <= omega (a ball); here each motor is limited on its own (a "
-                "cube): try the 8 corners theta_dot = omega * (+-1, +-1, +-1)")
-    else:
-        hint = ("p_dot = J @ theta_dot; try every theta_dot = omega * (+-1, +-1, +-1) and "
-                "keep the largest np.linalg.norm(p_dot)")
-    return fail(f"your answer {at} is {got:.4g} m/s, expected {expected:.4g} m/s", hint)
+    if not callable(func):
+        return fail(f"the answer should be a function of (robot, theta, omega), got "
+                    f"{type(func).__name__}",
+                    tiered_hint((
+                        "a number is the answer for one pose only; the check tries other "
+                        "poses, speeds and robots",
+                        "define def my_fastest_speed(robot, theta, omega): ... return speed, "
+                        "and pass the function itself, without calling it"), hint))
+    for rob, theta, omega in _speed_cases(robot):
+        at = f"for {rob.name} at theta = {_deg(theta)} with omega = {omega:g} rad/s"
+        ok, got = call_student(func, rob, theta.copy(), omega, what="your speed function")
+        if not ok:
+            return False
+        if got is None:
+            return fail(f"your speed {at} is None: did you forget to return it?",
+                        "end the function with return speed")
+        arr = array_or_none(got)
+        if isinstance(got, bool) or arr is None or arr.size != 1 \
+                or not np.all(np.isfinite(arr)):
+            return fail(f"your speed {at} should be one finite number in m/s, got "
+                        f"{type(got).__name__}",
+                        tiered_hint(("return the speed |p_dot|, a float, not the velocity "
+                                     "vector",
+                                     "np.linalg.norm of a velocity vector is its speed"),
+                                    hint))
+        value = float(arr.reshape(()))
+        expected = _fastest(rob, theta, omega)
+        if abs(value - expected) <= 1e-3 * expected:
+            continue
+        jac = jacobian(rob, theta)
+        column = omega * float(np.max(np.linalg.norm(jac, axis=0)))
+        ball = omega * float(np.linalg.norm(jac, 2))
+        if abs(value - 1e3 * expected) <= 1e-3 * 1e3 * expected:
+            return fail(f"your speed {at} is in mm/s", tiered_hint((
+                "the check wants m/s", "jacobian returns m/rad: do not scale it"), hint))
+        if abs(value - column) <= 1e-3 * column:
+            return fail(f"your speed {at} is that of one motor turning alone", tiered_hint((
+                "all three motors may turn at once",
+                "each motor may turn at +omega or -omega at the same time as the others"),
+                hint))
+        if abs(value - ball) <= 1e-3 * ball:
+            return fail(f"your speed {at} is omega times the largest singular value of J",
+                        tiered_hint((
+                            "that bound is for |theta_dot| <= omega, a ball; here each motor "
+                            "is limited on its own, a cube",
+                            "the largest value of a convex function over a cube is at one "
+                            "of its corners"), hint))
+        if abs(value * omega - expected) <= 1e-3 * expected and omega != 1.0:
+            return fail(f"your speed {at} does not scale with omega", tiered_hint((
+                "use the function's omega argument",
+                "the joint speeds at the corners are omega times signs"), hint))
+        if abs(value - expected) <= 3e-2 * expected:
+            return fail(f"your speed {at} is "
+                        f"{miss_text(value, expected, rtol=1e-3)}",
+                        tiered_hint(("are all 8 sign patterns tried?",
+                                     "itertools.product((-1, 1), repeat=3) lists them"),
+                                    hint))
+        side = "too high" if value > expected else "too low"
+        return fail(f"your speed {at} is {side}", tiered_hint((
+            "p_dot = J theta_dot; which allowed joint speeds make it longest?",
+            "try every theta_dot whose entries are each +omega or -omega, and keep the "
+            "largest platform speed"), hint))
+    return succeed(f"your function gives the fastest platform speed in all "
+                   f"{len(_speed_cases(robot))} cases (poses, speeds and robots).")
