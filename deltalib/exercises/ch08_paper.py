@@ -1,130 +1,349 @@
 """Checks for the exercises of chapter 8 (The paper's model).
 
-* :func:`check_transform`: the similarity transform ``z = T x`` from the paper's state
-  to the joint angles and rates, read off the published C;
-* :func:`check_implied_inertia`: the inertia matrix the published B implies.
+* :func:`check_transform`: a function that builds the similarity transform ``z = Pi x``
+  from an output matrix C (tried on the paper's C and on other ones);
+* :func:`check_implied_inertia`: a function that reads the inertia matrix off a model
+  in joint coordinates (tried on the paper's model and on ours at several poses);
+* :func:`check_implied_stiffness`: a function that reads the gravity stiffness
+  ``Gamma_theta = -M A21`` off such a model;
+* :func:`check_stiffness_choice`: what the asymmetric implied stiffness tells
+  (a choice among :data:`STIFFNESS_OPTIONS`).
 
 Each check prints ``Correct: ...`` and returns True, or prints ``Not yet: ...`` and a
-``Hint: ...`` and returns False. None of them raises on a wrong answer.
+``Hint: ...`` and returns False; ``hint=2`` gives a more detailed hint. None of them
+raises on a wrong answer, and no message of a wrong answer prints a value that passes.
 """
 
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 from typing import Any
 
+import control as ct
 import numpy as np
+from numpy.typing import NDArray
 
 from .. import paper as _paper
-from ._common import as_array, close, fail, succeed
+from ..linear import linearize
+from ..robot import DeltaRobot
+from ._common import array_or_none, call_student, close, fail, grade_choice, succeed, tiered_hint
 
-__all__ = ["check_implied_inertia", "check_transform"]
+__all__ = [
+    "STIFFNESS_OPTIONS",
+    "check_implied_inertia",
+    "check_implied_stiffness",
+    "check_stiffness_choice",
+    "check_transform",
+]
 
 _DEG = 180.0 / math.pi
 
 
-def check_transform(T: Any) -> bool:
-    """Check the 6 x 6 matrix that turns the paper's state into joint angles and rates.
+# ------------------------------------------------------------------ test cases
+def _other_outputs() -> list[NDArray[np.float64]]:
+    """Output matrices C = (180/pi) [C1, 0] of made-up models, besides the paper's."""
+    rng = np.random.default_rng(8)
+    out = []
+    for _ in range(2):
+        c1 = rng.normal(size=(3, 3)) + 2 * np.eye(3)
+        out.append(np.hstack([_DEG * c1, np.zeros((3, 3))]))
+    return out
 
-    With ``z = T @ x`` the new state must be ``[theta1, theta2, theta3, theta1_dot,
-    theta2_dot, theta3_dot]`` in rad and rad/s, so that the transformed model has
-    ``C_z = C T^-1 = (180/pi) [I, 0]`` and keeps ``A_z = [[0, I], [K, 0]]``.
+
+def _reference_transform(C: NDArray) -> NDArray:
+    t1 = np.asarray(C, dtype=float)[:, :3] / _DEG
+    return np.block([[t1, np.zeros((3, 3))], [np.zeros((3, 3)), t1]])
+
+
+@lru_cache(maxsize=1)
+def _models() -> tuple[tuple[str, ct.StateSpace], ...]:
+    """Models in joint coordinates: the paper's, and ours at a few poses."""
+    cases = [("the paper's model paper_model('joint')", _paper.paper_model("joint"))]
+    for preset, pose in (("book_default", (0.0, 0.0, 0.0)),
+                         ("book_default", (10.0, -5.0, 20.0)),
+                         ("abb_irb360", (15.0, 5.0, -10.0))):
+        robot = DeltaRobot.preset(preset)
+        cases.append((f"our {preset} robot linearised at {list(pose)} deg",
+                       linearize(robot, np.radians(pose))))
+    return tuple(cases)
+
+
+def _student_matrix(func: Any, arg: Any, shape: tuple[int, int], what: str,
+                    hints: tuple[str, str], hint: Any) -> NDArray | None:
+    """Call the student's function and return its result as an array, or None."""
+    ok, value = call_student(func, arg, what=what)
+    if not ok:
+        return None
+    arr = array_or_none(value)
+    if arr is None or arr.shape != shape or not np.all(np.isfinite(arr)):
+        got = "None" if value is None else (f"shape {arr.shape}" if arr is not None
+                                            else type(value).__name__)
+        fail(f"{what} should return a finite {shape[0]} x {shape[1]} array, got {got}",
+             tiered_hint(hints, hint))
+        return None
+    return arr
+
+
+def _not_a_function(value: Any, what: str, example: str) -> bool:
+    return fail(f"pass the function {what} itself, not a {type(value).__name__}: "
+                "the check calls it on other models too, so a fixed matrix cannot pass",
+                f"define def {example}: ... return ..., then pass {what.split('(')[0]}")
+
+
+# ------------------------------------------------------------------ transform
+def check_transform(func: Any, hint: int = 1) -> bool:
+    """Check a function that builds the transform ``z = Pi x`` from an output matrix C.
+
+    For a model whose state ``x`` has position states ``x[:3]`` and their rates
+    ``x[3:]``, and whose outputs are joint angles in degrees, ``y = C x``, the new state
+    ``z = Pi x`` must be the joint angles and rates in rad and rad/s, so that
+    ``C Pi^-1 = (180/pi) [I, 0]``. The check tries the function on the paper's C and on
+    two made-up ones.
 
     Parameters
     ----------
-    T : array_like, shape (6, 6)
-        The student's transform (``z = T x``).
+    func : callable
+        ``func(C) -> Pi``, with C of shape (3, 6) and Pi of shape (6, 6).
+    hint : int, default 1
+        1 says what differs; 2 says more.
 
     Returns
     -------
     bool
-        True if ``T`` equals :func:`deltalib.paper.joint_coordinate_transform` to a
-        relative 1e-4 (so 57.2958 may stand for 180/pi).
+        True if ``func(C)`` equals the transform (``blockdiag(Pi1, Pi1)`` with
+        ``Pi1 = (pi/180) C[:, :3]``) to a relative 1e-4 for every C tried (so 57.2958
+        may stand for 180/pi).
     """
-    hint = ("z = T x with T = blockdiag(C1, C1) * pi / 180, where C1 = C[:, :3] is the "
-            "left 3 x 3 block of the paper's C")
-    t = as_array(T, "T", (6, 6), hint)
-    if t is None:
-        return False
-    ref = _paper.joint_coordinate_transform()
-    c1 = _paper.C[:, :3]
-    if close(t, ref, rtol=1e-4):
-        return succeed("z = T x turns the paper's state into the joint angles (rad) and "
-                       "rates (rad/s); C T^-1 = (180/pi) [I, 0]. Note T[1] = e1: the paper's "
-                       "x1 is the second joint angle.")
+    hints = ("z holds the angles in rad: start from what C says about the angles, in "
+             "degrees, and turn degrees into radians",
+             "C[:, :3] x[:3] is the angles in degrees; the rates are the derivatives of "
+             "the angles, so the velocity block is the same matrix as the position block")
+    if not callable(func):
+        return _not_a_function(func, "my_transform", "my_transform(C)")
+    for k, c in enumerate([np.asarray(_paper.C, dtype=float), *_other_outputs()]):
+        t = _student_matrix(func, c, (6, 6), "my_transform(C)", hints, hint)
+        if t is None:
+            return False
+        if not close(t, _reference_transform(c), rtol=1e-4):
+            where = "the paper's C" if k == 0 else "another C (a made-up model)"
+            if k > 0 and close(t, _reference_transform(_paper.C), rtol=1e-4):
+                return fail(f"for {where} your function returns the paper's transform: "
+                            "it ignores its argument",
+                            "build the transform from the C passed in, not from paper.C")
+            return _diagnose_transform(t, c, where, hints, hint)
+    return succeed("z = Pi x turns the state into the joint angles (rad) and rates (rad/s), "
+                   "for the paper's C and for others; C Pi^-1 = (180/pi) [I, 0]. For the "
+                   "paper, row 2 of Pi1 is e1: its x1 is the second joint angle.")
+
+
+def _diagnose_transform(t: NDArray, c: NDArray, where: str, hints: tuple[str, str],
+                        hint: Any) -> bool:
+    ref = _reference_transform(c)
+    c1 = c[:, :3]
+    at = f" (for {where})"
     if close(t, ref * _DEG, rtol=1e-4):
-        return fail("T is 180/pi (57.3) times too large: with blockdiag(C1, C1) the new "
-                    "state is the joint angles in degrees",
-                    "C gives degrees; divide C1 by 180/pi so that z is in rad and rad/s")
-    if np.linalg.matrix_rank(t) == 6 and close(np.linalg.inv(t), ref, rtol=1e-4):
-        return fail("T is the inverse of the transform: it gives x = T z, not z = T x",
-                    "the joint angles are theta = (pi/180) C1 x_pos: that matrix maps x to z")
-    if close(t[:3, :3], ref[:3, :3], rtol=1e-4) and not close(t[3:, 3:], ref[3:, 3:], rtol=1e-4):
-        return fail("the position block T[:3, :3] is right, but the velocity block "
-                    "T[3:, 3:] is not",
-                    "the last three states are the derivatives of the first three "
-                    "(A[:3, 3:] = I), so the rates transform with the same matrix")
-    if close(t[:3, :3], c1.T / _DEG, rtol=1e-4):
-        return fail("T[:3, :3] is the transpose of C1 * pi / 180",
-                    "row i of C1 gives joint angle i: theta = (pi/180) C1 x_pos, no transpose")
+        return fail(f"Pi is too large by the number of degrees in a radian{at}: with it the "
+                    "new state is the joint angles in degrees",
+                    tiered_hint(("z is in rad and rad/s", "C gives degrees: divide by "
+                                 "180/pi"), hint))
+    if abs(np.linalg.det(t)) > 1e-12 and close(np.linalg.inv(t), ref, rtol=1e-4):
+        return fail(f"your matrix is the inverse of the transform{at}: it gives x = Pi z, "
+                    "not z = Pi x", tiered_hint(hints, hint))
     if np.abs(t[:3, 3:]).max() > 1e-12 or np.abs(t[3:, :3]).max() > 1e-12:
-        return fail("T mixes positions and velocities: its off-diagonal 3 x 3 blocks are "
-                    "not zero", "T is block diagonal: blockdiag(T1, T1)")
+        return fail(f"Pi mixes positions and velocities{at}: its off-diagonal 3 x 3 blocks "
+                    "are not zero", tiered_hint(("a change of the position coordinates "
+                                                 "does not involve the rates",
+                                                 "Pi is block diagonal"), hint))
+    if close(t[:3, :3], ref[:3, :3], rtol=1e-4):
+        return fail(f"the position block Pi[:3, :3] is right, but the velocity block "
+                    f"Pi[3:, 3:] is not{at}",
+                    tiered_hint(("what are the last three states of the model?",
+                                 "the last three states are the derivatives of the first "
+                                 "three (A[:3, 3:] = I), so the rates transform with the same "
+                                 "matrix"), hint))
+    if close(t[:3, :3], c1.T / _DEG, rtol=1e-4):
+        return fail(f"Pi[:3, :3] is transposed{at}",
+                    tiered_hint(("row i of the position block must give joint angle i",
+                                 "row i of C gives output i, the angle of joint i: no "
+                                 "transpose"), hint))
     if abs(np.linalg.det(t)) < 1e-12:
-        return fail("T is singular: a change of coordinates must be invertible", hint)
-    cz = np.round(c1 @ np.linalg.inv(t[:3, :3]), 4)
-    if not close(t[:3, :3], ref[:3, :3], rtol=1e-4):
-        return fail("with your position block T1 = T[:3, :3], C1 T1^-1 is\n"
-                    f"{cz}\ninstead of (180/pi) I = 57.2958 I",
-                    hint)
-    return fail("the position block is right but T is not blockdiag(T1, T1)", hint)
+        return fail(f"Pi is singular{at}: a change of coordinates must be invertible",
+                    tiered_hint(hints, hint))
+    cz = np.round(c1 @ np.linalg.inv(t[:3, :3]), 3)
+    return fail(f"with your position block Pi1 = Pi[:3, :3]{at}, C[:, :3] Pi1^-1 is\n{cz}\n"
+                "instead of 180/pi times the identity", tiered_hint(hints, hint))
 
 
-def check_implied_inertia(M: Any) -> bool:
-    """Check the inertia matrix implied by the published model.
+# ------------------------------------------------------------------ inertia
+def check_implied_inertia(func: Any, hint: int = 1) -> bool:
+    """Check a function that reads the implied inertia matrix off a linear model.
 
-    In joint coordinates ``theta_ddot = K theta + B_z tau`` with ``B_z`` the lower
-    3 x 3 block of ``paper_model("joint").B``; for ``M theta_ddot + ... = tau`` that
-    block is ``M^-1``, so ``M = B_z^-1`` (kg m^2, if the torques are in N m).
+    For ``theta_ddot = A21 theta + B2 tau`` (the lower rows of ``A`` and ``B`` of a
+    model in joint coordinates) and ``M theta_ddot + ... = tau``, ``B2 = M^-1``, so
+    ``M = B2^-1`` (kg m^2 if the torques are in N m). The check tries the function on
+    the paper's model and on ours at several poses.
 
     Parameters
     ----------
-    M : array_like, shape (3, 3)
-        The student's implied inertia matrix in kg m^2.
+    func : callable
+        ``func(sys) -> M`` for a ``control.StateSpace`` ``sys`` in joint coordinates.
+    hint : int, default 1
+        1 says what differs; 2 says more.
 
     Returns
     -------
     bool
-        True if ``M`` equals :func:`deltalib.paper.implied_inertia` to a relative 1e-4.
+        True if ``func(sys)`` equals ``deltalib.paper.mechanical_blocks(sys).M`` to a
+        relative 1e-4 for every model tried.
     """
-    hint = ("take the lower 3 x 3 block of paper_model('joint').B (rows 3 to 5) and invert "
-            "it with np.linalg.inv")
-    m = as_array(M, "M", (3, 3), hint)
-    if m is None:
-        return False
+    hints = ("which block of B maps the torques to the accelerations, and how is it "
+             "related to M?",
+             "the lower three rows of B give theta_ddot per torque: that block is M^-1")
+    if not callable(func):
+        return _not_a_function(func, "my_implied_inertia", "my_implied_inertia(sys)")
+    for name, sys in _models():
+        m = _student_matrix(func, sys, (3, 3), "my_implied_inertia(sys)", hints, hint)
+        if m is None:
+            return False
+        ref = _paper.mechanical_blocks(sys).M
+        if close(m, ref, rtol=1e-4):
+            continue
+        b2 = np.asarray(sys.B, dtype=float)[3:]
+        at = f" (for {name})"
+        if close(m, b2, rtol=1e-4):
+            return fail(f"your M is the block B2 itself{at}, which is M^-1 (accelerations "
+                        "per torque)", tiered_hint(("M is torque per acceleration",
+                                                    "invert the block"), hint))
+        if close(m, ref.T, rtol=1e-4) and not close(ref, ref.T, rtol=1e-4):
+            return fail(f"your M is the transpose of the implied inertia{at}",
+                        tiered_hint(hints, hint))
+        if close(m, -ref, rtol=1e-4):
+            return fail(f"your M has the wrong sign{at}: an inertia matrix is positive "
+                        "definite", tiered_hint(hints, hint))
+        b_up = np.asarray(sys.B, dtype=float)[:3]
+        if np.abs(b_up).max() < 1e-12 and np.abs(m).max() < 1e-12:
+            return fail(f"your M is zero{at}: the upper rows of B are zero in joint "
+                        "coordinates (torques do not change the angles directly)",
+                        tiered_hint(hints, hint))
+        return fail(f"your M is not the inverse of the lower block B2 of B{at}: M @ B2 "
+                    f"should be the identity, yours gives\n{np.round(m @ b2, 3)}",
+                    tiered_hint(hints, hint))
     ref = _paper.implied_inertia()
-    joint = _paper.paper_model("joint")
-    bz = np.asarray(joint.B)[3:]
-    b0 = _paper.B[3:]
-    if close(m, ref, rtol=1e-4):
-        return succeed(f"M = B_z^-1 has diagonal {np.diag(ref).round(4)} kg m^2 and is "
-                       f"symmetric to {100 * _paper.relative_asymmetry(ref):.2f} % of its "
-                       "largest entry, as an inertia matrix should be.")
-    if close(m, bz, rtol=1e-4):
-        return fail("M is B_z itself, which is M^-1 (accelerations per torque)",
-                    "invert the block: np.linalg.inv(B_z)")
-    if close(m, np.linalg.inv(b0), rtol=1e-4):
-        return fail("M is the inverse of the printed B block, in the paper's coordinates: "
-                    f"it is far from symmetric ({_paper.relative_asymmetry(m):.0%})",
-                    "use the model in joint coordinates, paper_model('joint'), whose inputs "
-                    "and states are conjugate (torque and angle of the same joint)")
-    if close(m, b0, rtol=1e-4):
-        return fail("M is the printed B block, in the paper's coordinates and not inverted",
-                    "transform to joint coordinates (paper_model('joint')) and invert the "
-                    "lower block of B")
-    if close(m, ref.T, rtol=1e-4):
-        return fail("M is the transpose of the implied inertia", hint)
-    if close(m, -ref, rtol=1e-4):
-        return fail("M has the wrong sign: an inertia matrix is positive definite", hint)
-    return fail("M is not the inverse of the lower block B_z of B: M @ B_z should be the "
-                f"identity, yours gives\n{np.round(m @ bz, 4)}", hint)
+    return succeed("M = B2^-1, for the paper's model and for ours. The paper's is symmetric "
+                   f"to {100 * _paper.relative_asymmetry(ref):.2f} % of its largest entry "
+                   "and positive definite, as an inertia matrix should be.")
+
+
+# ------------------------------------------------------------------ stiffness
+def check_implied_stiffness(func: Any, hint: int = 1) -> bool:
+    """Check a function that reads the gravity stiffness off a linear model.
+
+    With ``theta_ddot = A21 theta + B2 tau`` and ``M = B2^-1``, the linearisation at rest
+    of ``M theta_ddot + P theta_dot + Gamma(theta) = tau`` gives
+    ``Gamma_theta = dGamma/dtheta = -M A21`` (N m/rad).
+
+    Parameters
+    ----------
+    func : callable
+        ``func(sys) -> Gamma_theta`` for a ``control.StateSpace`` in joint coordinates.
+    hint : int, default 1
+        1 says what differs; 2 says more.
+
+    Returns
+    -------
+    bool
+        True if ``func(sys)`` equals ``deltalib.paper.mechanical_blocks(sys).G`` to a
+        relative 1e-4 for the paper's model and ours at several poses.
+    """
+    hints = ("write the linearised equation M theta_ddot + Gamma_theta theta = tau and "
+             "compare it with theta_ddot = A21 theta + B2 tau",
+             "multiply theta_ddot = A21 theta + B2 tau by M = B2^-1 from the left and move "
+             "the theta term to the left-hand side")
+    if not callable(func):
+        return _not_a_function(func, "my_implied_stiffness", "my_implied_stiffness(sys)")
+    for name, sys in _models():
+        g = _student_matrix(func, sys, (3, 3), "my_implied_stiffness(sys)", hints, hint)
+        if g is None:
+            return False
+        blocks = _paper.mechanical_blocks(sys)
+        if close(g, blocks.G, rtol=1e-4):
+            continue
+        at = f" (for {name})"
+        m, a21 = blocks.M, blocks.K
+        if close(g, -blocks.G, rtol=1e-4):
+            return fail(f"the sign is wrong{at}: with your matrix a pose that falls would "
+                        "look stiff",
+                        tiered_hint(("on which side of the equation does the gravity term "
+                                     "sit?", hints[1]), hint))
+        if close(g, -a21 @ m, rtol=1e-4) or close(g, a21 @ m, rtol=1e-4):
+            return fail(f"the factors are in the wrong order{at}",
+                        tiered_hint(("matrix products do not commute: which side does M "
+                                     "multiply from?", hints[1]), hint))
+        if close(g, a21, rtol=1e-4) or close(g, -a21, rtol=1e-4):
+            return fail(f"your matrix is (plus or minus) the block A21 itself{at}, an "
+                        "acceleration per angle (1/s^2), not a torque per angle",
+                        tiered_hint(("multiply by the inertia", hints[1]), hint))
+        if close(g, -np.linalg.solve(m, a21), rtol=1e-4) or close(g, -(np.asarray(
+                sys.B, dtype=float)[3:] @ a21), rtol=1e-4):
+            return fail(f"your matrix uses M^-1 where M belongs{at}",
+                        tiered_hint(("M is the inverse of the lower block of B", hints[1]),
+                                    hint))
+        return fail(f"your matrix is not -M A21{at}", tiered_hint(hints, hint))
+    g = _paper.implied_stiffness()
+    return succeed("Gamma_theta = -M A21, for the paper's model and for ours. Ours is "
+                   "symmetric, as the Hessian of a potential energy must be; the paper's is "
+                   f"{_paper.relative_asymmetry(g):.0%} asymmetric.")
+
+
+# ------------------------------------------------------------------ conceptual
+STIFFNESS_OPTIONS: dict[str, str] = {
+    "a": "The printed digits are rounded: with the exact numbers the implied stiffness "
+         "would be symmetric.",
+    "b": "The paper's robot is not symmetric (its arms differ), so its stiffness "
+         "need not be symmetric either.",
+    "c": "The printed A cannot be the linearisation at rest of a conservative system "
+         "M theta_ddot + P theta_dot + Gamma(theta) = tau, whatever the robot.",
+    "d": "The transform Pi is wrong: in the right joint coordinates the implied "
+         "stiffness would be symmetric.",
+}
+
+_STIFFNESS_FEEDBACK = {
+    "a": ("the rounding study perturbs every printed entry within half a unit of its last "
+          "digit, and the asymmetry never comes anywhere near zero",
+          "compare the range of the stiffness's asymmetry under rounding with the "
+          "inertia's"),
+    "b": ("the stiffness is the Hessian of the potential energy V(theta), and a Hessian is "
+          "symmetric whatever the geometry; the implied inertia is even three-fold "
+          "symmetric",
+          "what is Gamma in terms of the potential energy, and what is its derivative?"),
+    "d": ("a change of coordinates turns a symmetric stiffness into a symmetric one "
+          "(Pi1^T Gamma_theta Pi1), and with this Pi the implied inertia does come out "
+          "symmetric, while in the paper's coordinates it does not",
+          "which test of the chapter tells the right transform from a wrong one?"),
+}
+
+
+def check_stiffness_choice(answer: Any, hint: int = 1) -> bool:
+    """Check the choice among :data:`STIFFNESS_OPTIONS` (a letter).
+
+    Parameters
+    ----------
+    answer : str
+        ``"a"``, ``"b"``, ``"c"`` or ``"d"`` (case and spaces ignored).
+    hint : int, default 1
+        1 (default) for a short hint, 2 for a detailed one.
+
+    Returns
+    -------
+    bool
+        True for the option that matches the chapter's conclusion.
+    """
+    return grade_choice(
+        answer, STIFFNESS_OPTIONS, "c", _STIFFNESS_FEEDBACK, hint=hint,
+        success="a linearisation at rest of M theta_ddot + P theta_dot + Gamma = tau has "
+                "the stiffness dGamma/dtheta, the Hessian of V, which is symmetric in any "
+                "coordinates. The printed A breaks that by far more than rounding allows, "
+                "so it is not such a linearisation (a pose not held at rest, numerical "
+                "differentiation or a misprint would explain it).",
+        first_hint="reread the section on the implied stiffness and the rounding study")

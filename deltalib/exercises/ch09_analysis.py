@@ -1,17 +1,23 @@
 """Checks for the exercises of chapter 9 (Poles, controllability and observability).
 
-* :func:`check_discrete_poles`: the poles of the paper's model sampled with a zero-order
-  hold;
-* :func:`check_dlqr_gain`: a discrete LQR gain for the paper's model in joint
-  coordinates.
+* :func:`check_discrete_poles`: a function that gives the poles of a model sampled with
+  a zero-order hold (tried on several models and sample times);
+* :func:`check_dlqr_gain`: a function that computes a discrete LQR gain (tried on the
+  paper's model and ours, with several weights and sample times);
+* :func:`check_rise_time`: a function that measures the 10-90 % rise time of a step
+  response (tried on responses of several shapes, sizes and signs);
+* :func:`check_sampling_choice`: how to choose the sample time (a choice among
+  :data:`SAMPLING_OPTIONS`).
 
 Each check prints ``Correct: ...`` and returns True, or prints ``Not yet: ...`` and a
-``Hint: ...`` and returns False. None of them raises on a wrong answer.
+``Hint: ...`` and returns False; ``hint=2`` gives a more detailed hint. None of them
+raises on a wrong answer, and no message of a wrong answer prints a value that passes.
 """
 
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 from typing import Any
 
 import control as ct
@@ -20,43 +26,40 @@ from numpy.typing import NDArray
 from scipy.optimize import linear_sum_assignment
 
 from .. import paper as _paper
-from ._common import fail, succeed
+from ..linear import linearize
+from ..metrics import step_metrics
+from ..robot import DeltaRobot
+from ._common import call_student, fail, grade_choice, miss_text, succeed, tiered_hint
 
-__all__ = ["check_discrete_poles", "check_dlqr_gain"]
-
-
-def _sample_time(dt: Any) -> float | None:
-    """The sample time as a positive float, or None (the problem is printed)."""
-    try:
-        value = float(np.asarray(dt, dtype=float).reshape(()))
-    except (TypeError, ValueError):
-        fail(f"the sample time dt should be one positive number in s, got {dt!r}",
-             "pass the notebook's DT, e.g. 0.01")
-        return None
-    if not (math.isfinite(value) and value > 0):
-        fail(f"the sample time dt should be a positive number in s, got {value!r}",
-             "pass the notebook's DT, e.g. 0.01")
-        return None
-    return value
+__all__ = [
+    "SAMPLING_OPTIONS",
+    "check_discrete_poles",
+    "check_dlqr_gain",
+    "check_rise_time",
+    "check_sampling_choice",
+]
 
 
-def _poles(value: Any) -> NDArray[np.complex128] | None:
-    hint = "compute them with ct.poles(...) of the sampled system, or as np.exp(p * dt)"
-    if value is None:
-        fail("poles is None: give the six discrete-time poles as an array", hint)
-        return None
-    if callable(value):
-        fail("poles is a function; give the array of poles itself", hint)
+@lru_cache(maxsize=1)
+def _our_model() -> ct.StateSpace:
+    return linearize(DeltaRobot.preset("book_default"), np.radians([10.0, -5.0, 20.0]))
+
+
+def _not_a_function(value: Any, what: str, signature: str) -> bool:
+    return fail(f"pass the function {what} itself, not a {type(value).__name__}: the "
+                "check calls it on other models and sample times too, so a fixed answer "
+                "cannot pass",
+                f"define def {signature}: ... return ..., then pass {what}")
+
+
+def _as_poles(value: Any) -> NDArray[np.complex128] | None:
+    if value is None or isinstance(value, (bool, str)) or callable(value):
         return None
     try:
         arr = np.asarray(value, dtype=complex).ravel()
     except (TypeError, ValueError):
-        fail(f"poles should be an array of (complex) numbers, got {value!r}", hint)
         return None
-    if not np.all(np.isfinite(arr)):
-        fail("poles contains NaN or inf", hint)
-        return None
-    return arr
+    return arr if arr.size and np.all(np.isfinite(arr)) else None
 
 
 def _matched(got: NDArray, ref: NDArray) -> float:
@@ -72,166 +75,276 @@ def _matched(got: NDArray, ref: NDArray) -> float:
     return float(cost[i, j].max())
 
 
-def check_discrete_poles(poles: Any, dt: Any) -> bool:
-    """Check the poles of the paper's model sampled every ``dt`` seconds (ZOH).
+# ------------------------------------------------------------------ discrete poles
+def check_discrete_poles(func: Any, hint: int = 1) -> bool:
+    """Check a function that returns the poles of a model sampled with a zero-order hold.
 
     Parameters
     ----------
-    poles : array_like of complex, shape (6,)
-        The student's discrete-time poles, in any order.
-    dt : float
-        The sample time in s.
+    func : callable
+        ``func(sys, dt) -> poles``: ``sys`` a continuous ``control.StateSpace``, ``dt``
+        the sample time in s, ``poles`` an array of the sampled model's poles (any
+        order). Tried on the paper's model at 10 ms and 50 ms and on ours at 20 ms.
+    hint : int, default 1
+        1 says what differs; 2 says more.
 
     Returns
     -------
     bool
-        True if the poles equal those of ``control.c2d(paper_model(), dt)`` (that is
-        ``exp(p dt)`` for each continuous pole ``p``) to 1e-6.
+        True if the poles equal those of ``control.c2d(sys, dt)``, that is ``exp(p dt)``
+        for each continuous pole ``p``, to 1e-6 in every case.
     """
-    h = _sample_time(dt)
-    if h is None:
-        return False
-    z = _poles(poles)
-    if z is None:
-        return False
-    p = np.asarray(ct.poles(_paper.paper_model()), dtype=complex)
-    with np.errstate(over="ignore", invalid="ignore"):
-        return _diagnose_poles(z, p, h)
+    hints = ("a zero-order hold maps each continuous pole p to an exact function of p and "
+             "dt; sample the model first, then take its poles",
+             "python-control samples a model with ct.c2d(sys, dt) (zero-order hold by "
+             "default); ct.poles of the result are the discrete poles")
+    if not callable(func):
+        return _not_a_function(func, "my_discrete_poles", "my_discrete_poles(sys, dt)")
+    cases = (("the paper's model", _paper.paper_model(), 0.01),
+             ("the paper's model", _paper.paper_model(), 0.05),
+             ("our model", _our_model(), 0.02))
+    for name, sys, dt in cases:
+        ok, value = call_student(func, sys, dt, what="my_discrete_poles(sys, dt)")
+        if not ok:
+            return False
+        z = _as_poles(value)
+        if z is None:
+            return fail(f"my_discrete_poles(sys, dt) should return an array of (complex) "
+                        f"numbers, got {type(value).__name__}", tiered_hint(hints, hint))
+        p = np.asarray(ct.poles(sys), dtype=complex)
+        ref = np.exp(p * dt)
+        at = f" (for {name}, dt = {dt:g} s)"
+        if z.size != ref.size:
+            return fail(f"your function gives {z.size} poles{at}; a sampled model has one "
+                        "per state", tiered_hint(hints, hint))
+        with np.errstate(over="ignore", invalid="ignore"):
+            if _matched(z, ref) < 1e-6:
+                continue
+            if _matched(z, p) < 1e-4:
+                return fail(f"these are the continuous-time poles p, in 1/s{at}: the model "
+                            "has not been sampled", tiered_hint(hints, hint))
+            if _matched(z, 1 + p * dt) < 1e-6:
+                return fail(f"these are 1 + p dt, the forward Euler approximation{at}",
+                            tiered_hint(("a zero-order hold is exact, not a first-order "
+                                         "approximation", hints[1]), hint))
+            for factor in (1e3, 1e-3):
+                if _matched(z, np.exp(p * dt * factor)) < 1e-6:
+                    return fail(f"these poles belong to a sample time {factor:g} times "
+                                f"the one passed{at}: a unit slip?",
+                                "the sample time dt is in seconds (10 ms = 0.01 s)")
+            if _matched(z, np.exp(-p * dt)) < 1e-6 and _matched(ref, np.exp(-p * dt)) > 1e-6:
+                return fail(f"these are exp(-p dt){at}: the sign of the exponent",
+                            tiered_hint(hints, hint))
+        return fail(f"some of your poles are not poles of the model sampled every dt{at}",
+                    tiered_hint(hints, hint))
+    return succeed("z = exp(p dt) for every pole, for each model and sample time: the "
+                   "unstable pole stays outside the unit circle after sampling, the "
+                   "undamped ones stay on it.")
 
 
-def _diagnose_poles(z: NDArray, p: NDArray, h: float) -> bool:
-    ref = np.exp(p * h)
-    if z.size != ref.size:
-        return fail(f"you gave {z.size} poles, the sampled model has {ref.size} (one per "
-                    "state)", "give all six, e.g. ct.poles(ct.c2d(sys, dt))")
-    tol = 1e-6
-    if _matched(z, ref) < tol:
-        outside = int(np.sum(np.abs(ref) > 1 + 1e-9))
-        on = int(np.sum(np.abs(np.abs(ref) - 1) <= 1e-9))
-        return succeed(f"the sampled model has poles exp(p dt): {outside} outside the unit "
-                       f"circle (largest |z| = {np.abs(ref).max():.4f}) and {on} on it. The "
-                       f"unstable pole p = {p.real.max():.3f} 1/s stays unstable after "
-                       "sampling, the undamped ones stay undamped.")
-    if _matched(z, p) < 1e-4:
-        return fail("these are the continuous-time poles p (in 1/s): the model has not been "
-                    "sampled", "discretise first: ct.c2d(sys, dt), or z = np.exp(p * dt)")
-    if _matched(z, 1 + p * h) < 1e-6:
-        return fail(f"these are 1 + p dt, the forward Euler approximation (off by up to "
-                    f"{_matched(z, ref):.2g})",
-                    "a zero-order hold gives the exact z = exp(p dt); use ct.c2d(sys, dt)")
-    for factor, why in ((1e3, "did you compute them with the sample time in ms?"),
-                        (1e-3, "is the dt you passed to the check in ms?")):
-        if _matched(z, np.exp(p * h * factor)) < tol:
-            return fail(f"these poles belong to a sample time of {h * factor:g} s, not "
-                        f"{h:g} s: {why}", "the sample time dt is in seconds (10 ms = 0.01 s)")
-    dist = np.abs(z[:, None] - ref[None, :]).min(axis=1)
-    bad = z[np.argmax(dist)]
-    return fail(f"{int(np.sum(dist > tol))} of your poles are not poles of the model sampled "
-                f"every {h:g} s, e.g. {bad:.5f} (|z| = {abs(bad):.4f})",
-                "compute ct.poles(ct.c2d(paper_model('joint'), dt)) with the same dt")
+# ------------------------------------------------------------------ dlqr
+def _lqr_cases() -> tuple[tuple[str, ct.StateSpace, float, NDArray, NDArray], ...]:
+    q1, r1 = np.diag([100.0] * 3 + [1.0] * 3), np.eye(3)
+    q2, r2 = np.diag([10.0, 20.0, 30.0, 0.1, 0.2, 0.3]), 0.5 * np.eye(3)
+    return (("the paper's model in joint coordinates", _paper.paper_model("joint"), 0.01,
+             q1, r1),
+            ("the paper's model in joint coordinates", _paper.paper_model("joint"), 0.05,
+             q2, r2),
+            ("our model", _our_model(), 0.02, q2, r1))
 
 
-def _weights(Q: Any, R: Any) -> tuple[NDArray, NDArray] | None:
-    try:
-        q = np.asarray(Q, dtype=float)
-        r = np.asarray(R, dtype=float)
-    except (TypeError, ValueError):
-        fail("Q and R should be arrays of numbers", "use the notebook's Q and R")
-        return None
-    if q.shape != (6, 6) or r.shape != (3, 3):
-        fail(f"Q should be 6 x 6 and R 3 x 3, got {q.shape} and {r.shape}",
-             "use the notebook's Q and R")
-        return None
-    if not (np.all(np.isfinite(q)) and np.all(np.isfinite(r))):
-        fail("Q or R contains NaN or inf", "use the notebook's Q and R")
-        return None
-    try:
-        np.linalg.cholesky((r + r.T) / 2)
-        if np.linalg.eigvalsh((q + q.T) / 2).min() < -1e-12:
-            raise np.linalg.LinAlgError
-    except np.linalg.LinAlgError:
-        fail("Q must be symmetric positive semidefinite and R positive definite",
-             "use diagonal weights with positive entries")
-        return None
-    return q, r
+def check_dlqr_gain(func: Any, hint: int = 1) -> bool:
+    """Check a function that computes the discrete LQR gain of a continuous model.
 
-
-def check_dlqr_gain(K: Any, dt: Any, Q: Any, R: Any) -> bool:
-    """Check a discrete LQR gain for the paper's model in joint coordinates.
-
-    The gain minimises ``sum x_k' Q x_k + u_k' R u_k`` for the model
-    ``paper_model("joint")`` sampled with a zero-order hold every ``dt`` seconds, with
-    the feedback ``u = -K x`` (python-control's sign convention).
+    The gain minimises ``sum x_k' Q x_k + u_k' R u_k`` for ``sys`` sampled with a
+    zero-order hold every ``dt`` seconds, with the feedback ``u = -K x``
+    (python-control's sign convention).
 
     Parameters
     ----------
-    K : array_like, shape (3, 6)
-        The student's gain, in N m per rad (first three columns) and N m per rad/s.
-    dt : float
-        The sample time in s.
-    Q : array_like, shape (6, 6)
-        State weight (on ``[theta, theta_dot]`` in rad and rad/s).
-    R : array_like, shape (3, 3)
-        Input weight (on the torques in N m).
+    func : callable
+        ``func(sys, dt, Q, R) -> K`` with K of shape (nu, nx). Tried on the paper's model
+        in joint coordinates and on ours, with two sets of weights and three sample
+        times.
+    hint : int, default 1
+        1 says what differs; 2 says more.
 
     Returns
     -------
     bool
-        True if ``K`` equals ``control.dlqr(control.c2d(paper_model("joint"), dt), Q,
-        R)[0]`` to a relative 1e-5.
+        True if ``K`` equals ``control.dlqr(control.c2d(sys, dt), Q, R)[0]`` to a
+        relative 1e-5 in every case.
     """
-    h = _sample_time(dt)
-    if h is None:
-        return False
-    weights = _weights(Q, R)
-    if weights is None:
-        return False
-    q, r = weights
-    hint = "K, S, E = ct.dlqr(ct.c2d(paper_model('joint'), dt), Q, R)"
-    if K is None:
-        return fail("K is None: give the 3 x 6 gain matrix", hint)
-    try:
-        k = np.asarray(K, dtype=float)
-    except (TypeError, ValueError):
-        return fail(f"K should be a 3 x 6 array of numbers, got {type(K).__name__}", hint)
-    joint = _paper.paper_model("joint")
-    ref = np.asarray(ct.dlqr(ct.c2d(joint, h), q, r)[0])
-    if k.shape == (6, 3):
-        return fail("K has shape (6, 3): it is transposed",
-                    "u = -K x maps 6 states to 3 torques, so K is 3 x 6")
-    if k.shape != (3, 6):
-        return fail(f"K has shape {k.shape}, expected (3, 6)", hint)
-    if not np.all(np.isfinite(k)):
-        return fail("K contains NaN or inf", hint)
+    hints = ("the gain must be designed for the sampled model, with the sign convention "
+             "u = -K x",
+             "sample with ct.c2d(sys, dt), then ct.dlqr(sys_d, Q, R) returns (K, S, E): "
+             "keep K as it is, the minus sign belongs to the feedback law")
+    if not callable(func):
+        return _not_a_function(func, "my_dlqr_gain", "my_dlqr_gain(sys, dt, Q, R)")
+    for name, sys, dt, q, r in _lqr_cases():
+        ok, value = call_student(func, sys, dt, q.copy(), r.copy(),
+                                 what="my_dlqr_gain(sys, dt, Q, R)")
+        if not ok:
+            return False
+        try:
+            k = np.asarray(value, dtype=float)
+        except (TypeError, ValueError):
+            k = None
+        if value is None or isinstance(value, (bool, str)) or k is None:
+            return fail("my_dlqr_gain(sys, dt, Q, R) should return a 3 x 6 array, got "
+                        f"{type(value).__name__}", tiered_hint(hints, hint))
+        at = f" (for {name}, dt = {dt:g} s)"
+        if k.shape == (6, 3):
+            return fail(f"the gain has shape (6, 3){at}: it is transposed",
+                        "u = -K x maps 6 states to 3 torques, so K is 3 x 6")
+        if k.shape != (3, 6) or not np.all(np.isfinite(k)):
+            return fail(f"the gain should be a finite 3 x 6 array{at}, got shape {k.shape}",
+                        tiered_hint(hints, hint))
+        sysd = ct.c2d(sys, dt)
+        ref = np.asarray(ct.dlqr(sysd, q, r)[0])
 
-    def near(a: NDArray, b: NDArray) -> bool:
-        return bool(np.allclose(a, b, rtol=1e-5, atol=1e-6 * np.abs(b).max()))
+        def near(a: NDArray, b: NDArray) -> bool:
+            return bool(np.allclose(a, b, rtol=1e-5, atol=1e-6 * np.abs(b).max()))
 
-    if near(k, ref):
-        cl = np.linalg.eigvals(ct.c2d(joint, h).A - ct.c2d(joint, h).B @ ref)
-        return succeed(f"u = -K x stabilises the sampled model: the largest closed-loop pole "
-                       f"has |z| = {np.abs(cl).max():.4f} < 1.")
-    if near(k, -ref):
-        return fail("K has the wrong sign",
-                    "python-control's dlqr returns K for the feedback u = -K x; do not negate "
-                    "it (the minus sign goes in the feedback law)")
-    cont = np.asarray(ct.lqr(joint, q, r)[0])
-    if near(k, cont):
-        return fail("K is the continuous-time LQR gain (ct.lqr): the model was not sampled",
-                    "discretise with ct.c2d(sys, dt) and use ct.dlqr")
-    try:
-        paper_coords = np.asarray(ct.dlqr(ct.c2d(_paper.paper_model(), h), q, r)[0])
-    except Exception:  # noqa: BLE001 - a failing alternative is simply not the answer
-        paper_coords = None
-    if paper_coords is not None and near(k, paper_coords):
-        return fail("K was computed for the paper's own coordinates (paper_model()), where "
-                    "Q weights the states x, not the joint angles",
-                    "use paper_model('joint') so that Q weights theta and theta_dot")
-    sysd = ct.c2d(joint, h)
-    with np.errstate(all="ignore"):
-        cl = np.abs(np.linalg.eigvals(sysd.A - sysd.B @ k)).max()
-    err = np.abs(k - ref).max() / np.abs(ref).max()
-    what = ("it does stabilise the sampled model" if cl < 1 else
-            "it does not even stabilise the sampled model")
-    return fail(f"K differs from the LQR gain by up to {err:.1%} of its largest entry; with "
-                f"u = -K x the largest closed-loop pole has |z| = {cl:.4f}: {what}", hint)
+        if near(k, ref):
+            continue
+        if near(k, -ref):
+            return fail(f"the gain has the wrong sign{at}",
+                        tiered_hint(("python-control's convention is u = -K x", hints[1]),
+                                    hint))
+        if near(k, np.asarray(ct.lqr(sys, q, r)[0])):
+            return fail(f"this is the continuous-time LQR gain{at}: designed for a "
+                        "feedback that acts continuously, not every dt",
+                        tiered_hint(hints, hint))
+        with np.errstate(all="ignore"):
+            radius = np.abs(np.linalg.eigvals(sysd.A - sysd.B @ k)).max()
+        what = ("it stabilises the sampled model, but is not the optimal gain" if radius < 1
+                else "with u = -K x it does not even stabilise the sampled model")
+        return fail(f"the gain is not the LQR gain{at}: {what}", tiered_hint(hints, hint))
+    return succeed("your function gives the discrete LQR gain for each model, sample time "
+                   "and weights; u = -K x stabilises every sampled model.")
+
+
+# ------------------------------------------------------------------ rise time
+def _responses() -> tuple[tuple[str, NDArray, NDArray], ...]:
+    """Step responses of several shapes: slow, fast, overshooting, downward."""
+    t = np.linspace(0.0, 3.0, 3001)
+    wn, zeta = 8.0, 0.3
+    wd = wn * math.sqrt(1 - zeta**2)
+    under = 1 - np.exp(-zeta * wn * t) * (np.cos(wd * t) + zeta / math.sqrt(1 - zeta**2)
+                                          * np.sin(wd * t))
+    return (("a first-order response with time constant 0.2 s", t,
+             1 - np.exp(-t / 0.2)),
+            ("a first-order response from 5 to 8 with time constant 0.05 s", t,
+             5 + 3 * (1 - np.exp(-t / 0.05))),
+            ("an oscillating response that overshoots by 37 %", t, 2 * under),
+            ("a step down from 10 to -20 (second order, no overshoot)", t,
+             10 - 30 * (1 - (1 + 6 * t) * np.exp(-6 * t))))
+
+
+def check_rise_time(func: Any, hint: int = 1) -> bool:
+    """Check a function that measures the 10-90 % rise time of a step response.
+
+    Parameters
+    ----------
+    func : callable
+        ``func(t, y) -> float``: the time the response ``y`` (shape (n,), sampled at
+        ``t``) takes to go from 10 % to 90 % of the way from its first value ``y[0]``
+        to its final value ``y[-1]``, in s. Tried on responses of several shapes, sizes
+        and signs.
+    hint : int, default 1
+        1 says what differs; 2 says more.
+
+    Returns
+    -------
+    bool
+        True if the result equals :func:`deltalib.metrics.step_metrics`' rise time to
+        within 1.5 sample spacings, for every response tried.
+    """
+    hints = ("measure between two crossings, both defined from the first and the final "
+             "value of the response (not from its largest value), for steps up and down",
+             "find the first sample where (y - y[0]) / (y[-1] - y[0]) reaches 0.1 and the "
+             "first where it reaches 0.9; the rise time is the difference of their times")
+    if not callable(func):
+        return _not_a_function(func, "my_rise_time", "my_rise_time(t, y)")
+    for name, t, y in _responses():
+        ok, value = call_student(func, t.copy(), y.copy(), what="my_rise_time(t, y)")
+        if not ok:
+            return False
+        if isinstance(value, bool) or not isinstance(value, (int, float, np.floating,
+                                                             np.integer)):
+            return fail("my_rise_time(t, y) should return one number, the rise time in s, "
+                        f"got {type(value).__name__}", tiered_hint(hints, hint))
+        got = float(value)
+        ref = step_metrics(t, y, float(y[-1])).rise_time
+        tol = 1.5 * float(t[1] - t[0])
+        at = f" (for {name})"
+        if math.isfinite(got) and abs(got - ref) <= tol:
+            continue
+        if not math.isfinite(got):
+            return fail(f"your function returns {got}{at}", tiered_hint(hints, hint))
+        frac = (y - y[0]) / (y[-1] - y[0])
+        reach = {lvl: float(t[np.argmax(frac >= lvl)]) for lvl in (0.1, 0.632, 0.9, 1.0)}
+        if abs(got - reach[0.632]) <= tol:
+            return fail(f"that is the time to 63 % of the step{at}, a time constant, "
+                        "not the 10-90 % rise time", tiered_hint(hints, hint))
+        if abs(got - reach[0.9]) <= tol:
+            return fail(f"that is the time from the start to 90 %{at}: the rise time "
+                        "starts at 10 %", tiered_hint(hints, hint))
+        if abs(got - (ref / float(t[1] - t[0]))) <= 1.5:
+            return fail(f"that looks like a number of samples, not a time in s{at}",
+                        "multiply by the sample spacing, or take the times t[i] themselves")
+        return fail(f"the rise time is {miss_text(got, ref, atol=tol, unit=' s')}{at}",
+                    tiered_hint(hints, hint))
+    return succeed("your rise time agrees with deltalib.metrics.step_metrics for slow, "
+                   "fast, overshooting and downward steps.")
+
+
+# ------------------------------------------------------------------ conceptual
+SAMPLING_OPTIONS: dict[str, str] = {
+    "a": "From the open-loop unstable pole alone: 10 to 30 samples per unstable time "
+         "constant, whatever the controller does.",
+    "b": "From the closed loop: several samples per closed-loop rise time, or a sampling "
+         "frequency 10 to 30 times the closed-loop bandwidth (and that loop must in turn "
+         "be faster than the unstable pole).",
+    "c": "As short as the hardware allows: a shorter sample time always gives a better "
+         "controller.",
+    "d": "From Nyquist: any sample time below pi / |p| for the fastest open-loop pole p "
+         "is enough.",
+}
+
+_SAMPLING_FEEDBACK = {
+    "a": ("the sample time must resolve what the controller makes the loop do; the "
+          "unstable pole only says how fast the loop must at least be, and a fast design "
+          "needs more samples than the pole asks for",
+          "compare the paper's closed-loop rise time with its unstable time constant"),
+    "c": ("a shorter sample time leaves less time per step for the optimisation, makes a "
+          "horizon of p steps look less far ahead, and crowds the discrete poles at z = 1",
+          "what does the MPC have to do within each sample, and what does p steps cover?"),
+    "d": ("Nyquist's limit is about reconstructing a signal, not about controlling it: at "
+          "two samples per period a loop has almost no phase left",
+          "how many samples per rise time does the chapter's rule of thumb ask for?"),
+}
+
+
+def check_sampling_choice(answer: Any, hint: int = 1) -> bool:
+    """Check the choice among :data:`SAMPLING_OPTIONS` (a letter).
+
+    Parameters
+    ----------
+    answer : str
+        ``"a"``, ``"b"``, ``"c"`` or ``"d"`` (case and spaces ignored).
+    hint : int, default 1
+        1 (default) for a short hint, 2 for a detailed one.
+
+    Returns
+    -------
+    bool
+        True for the rule the chapter uses.
+    """
+    return grade_choice(
+        answer, SAMPLING_OPTIONS, "b", _SAMPLING_FEEDBACK, hint=hint,
+        success="the sample time follows the closed loop the controller is meant to "
+                "produce. The unstable pole enters through that loop, which must be faster "
+                "than it; for the paper's loop 50 ms meets the rule, at its coarse end.",
+        first_hint="reread the section on the choice of the sample time")
