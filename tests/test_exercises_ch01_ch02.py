@@ -1,9 +1,11 @@
 """The exercise checks of chapters 1 and 2 accept right answers, reject typical wrong
-ones with a useful message, and never raise."""
+ones with a useful message, never raise, never print a value that passes, refuse
+hard-coded numbers, and give a different hint with ``hint=2``."""
 
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -13,22 +15,49 @@ from hypothesis import strategies as st
 
 from deltalib import AZIMUTHS_DEG, DeltaRobot
 from deltalib.exercises import (
+    RECEDING_OPTIONS,
+    SIDEWAYS_OPTIONS,
+    TRANSLATION_OPTIONS,
     check_base_joint,
     check_c_factor,
     check_deg_to_rad,
     check_elbow,
     check_irb360_radii,
+    check_receding_choice,
+    check_sideways_choice,
+    check_translation_choice,
 )
+from deltalib.exercises.ch01_intro import _TRIANGLES
+from deltalib.exercises.ch02_robot import _elbow_cases, _robots
 from deltalib.kinematics import elbow_positions
 
 EZ = np.array([0.0, 0.0, 1.0])
 S3 = math.sqrt(3.0)
+JUNK = [None, 3, "text", [1, 2], {"a": 1}, float("nan"), True]
+
+
+def _numbers(text):
+    return {float(x) for x in re.findall(r"-?\d+\.\d+(?:e-?\d+)?", text)}
+
+
+def assert_no_passing_value(out, values):
+    """No number printed equals (to 4 significant digits) one of the passing values."""
+    for v in np.ravel(values):
+        for p in _numbers(out):
+            assert not (abs(v) > 1e-3 and abs(p - v) <= 1e-4 * abs(v)), (p, v, out)
+
+
+def _raise(*_args):
+    raise RuntimeError("a student's bug")
 
 
 # ---------------------------------------------------------------- chapter 1
 def test_deg_to_rad_accepts_reference(capsys):
     assert_accepted(check_deg_to_rad(lambda a: np.asarray(a) * np.pi / 180), capsys)
     assert_accepted(check_deg_to_rad(np.radians), capsys)
+
+
+DEG_VALUES = np.radians([90.0, -40.0, 10.0, 30.0, -20.0, 180.0])
 
 
 @pytest.mark.parametrize(
@@ -39,59 +68,138 @@ def test_deg_to_rad_accepts_reference(capsys):
         (np.degrees, "180 / pi"),
         (lambda a: math.radians(a), "raised TypeError"),
         (lambda a: "one radian", "not a number"),
-        (lambda a: a * 3.14 / 180, "expected"),
+        (lambda a: a * 3.14 / 180, "the check allows"),
+        (lambda a: 1.5708, "the check allows"),
         (42, "should be a function"),
     ],
 )
 def test_deg_to_rad_rejects(func, fragment, capsys):
-    assert_rejected(check_deg_to_rad(func), capsys, fragment)
+    out = assert_rejected(check_deg_to_rad(func), capsys, fragment)
+    assert_no_passing_value(out, DEG_VALUES)
+
+
+def test_deg_to_rad_second_hint_differs(capsys):
+    for wrong in (lambda a: a, np.degrees, lambda a: a * 3.14 / 180):
+        check_deg_to_rad(wrong)
+        first = capsys.readouterr().out
+        check_deg_to_rad(wrong, hint=2)
+        assert capsys.readouterr().out != first
+
+
+def radii(sb, sp):
+    return sb * S3 / 6, sp * S3 / 3
+
+
+RADII_VALUES = np.ravel([radii(sb, sp) for sb, sp in _TRIANGLES])
 
 
 def test_irb360_radii_accepts_reference(capsys):
-    assert_accepted(check_irb360_radii(0.567 * S3 / 6, 0.076 * S3 / 3), capsys)
-    assert_accepted(check_irb360_radii(0.1637, 0.04388), capsys)  # rounded by hand
+    assert_accepted(check_irb360_radii(radii), capsys)
+    assert_accepted(check_irb360_radii(lambda sb, sp: np.array(radii(sb, sp))), capsys)
 
 
 @pytest.mark.parametrize(
-    ("base", "platform", "fragment"),
+    ("func", "fragment"),
     [
-        (None, None, "is None"),  # the scaffold's placeholder
-        (0.567 / S3, 0.076 * S3 / 3, "inradius"),  # circumradius of the base
-        (0.567 * S3 / 6, 0.076 * S3 / 6, "circumradius"),  # inradius of the platform
-        (0.076 * S3 / 3, 0.567 * S3 / 6, "swapped"),
-        (163.68, 43.88, "millimetres"),
-        (0.567 / 2, 0.076 * S3 / 3, "half the side"),
-        (0.1, 0.02, "expected about 0.1637"),
-        ("big", 0.04, "should be a number"),
-        ([0.16, 0.04], 0.04, "single number"),
-        (float("nan"), 0.04, "not a finite number"),
-        (True, 0.04, "boolean"),
+        (lambda sb, sp: None, "not two numbers"),  # the scaffold's placeholder
+        (lambda sb, sp: (sb / S3, sp * S3 / 3), "to a vertex"),  # base circumradius
+        (lambda sb, sp: (sb * S3 / 6, sp * S3 / 6), "to a side"),  # platform inradius
+        (lambda sb, sp: radii(sb, sp)[::-1], "swapped"),
+        (lambda sb, sp: tuple(1e3 * x for x in radii(sb, sp)), "millimetres"),
+        (lambda sb, sp: (sb / 2, sp * S3 / 3), "half the side"),
+        (lambda sb, sp: (0.1, 0.02), "neither"),
+        (lambda sb, sp: (0.1637, 0.04388), "the check allows"),  # rounded by hand
+        (lambda sb, sp: radii(SIDE_B, SIDE_P), "same radii"),
+        (lambda sb, sp: (radii(sb, sp)[0] * 1.001, radii(sb, sp)[1]), "the check allows"),
+        (lambda sb, sp: ("big", 0.04), "two finite numbers"),
+        (lambda sb, sp: (float("nan"), 0.04), "two finite numbers"),
+        (lambda sb, sp: 0.16, "not two numbers"),
+        (_raise, "raised RuntimeError"),
+        (0.1637, "should be a function"),
     ],
 )
-def test_irb360_radii_rejects(base, platform, fragment, capsys):
-    assert_rejected(check_irb360_radii(base, platform), capsys, fragment)
+def test_irb360_radii_rejects(func, fragment, capsys):
+    out = assert_rejected(check_irb360_radii(func), capsys, fragment)
+    assert_no_passing_value(out, RADII_VALUES)
+
+
+SIDE_B, SIDE_P = _TRIANGLES[0]
+
+
+def test_irb360_radii_second_hint_differs(capsys):
+    wrong = lambda sb, sp: (sb / S3, sp * S3 / 3)  # noqa: E731
+    check_irb360_radii(wrong)
+    first = capsys.readouterr().out
+    check_irb360_radii(wrong, hint=2)
+    assert capsys.readouterr().out != first
 
 
 def test_c_factor_accepts_reference(capsys):
-    assert_accepted(check_c_factor(180 / np.pi, np.radians(10.0)), capsys)
-    assert_accepted(check_c_factor(57.2958, 10 / 57.2958), capsys)
+    assert_accepted(check_c_factor(180 / np.pi, lambda y: y / (180 / np.pi)), capsys)
+    assert_accepted(check_c_factor(np.degrees(1.0), np.radians), capsys)
 
 
 @pytest.mark.parametrize(
     ("factor", "x1", "fragment"),
     [
-        (None, None, "is None"),  # the scaffold's placeholder
-        (np.pi / 180, 0.1745, "inverse"),
-        (57.0, 0.1745, "printed value"),
-        (180 / np.pi, 10 * 180 / np.pi, "divide"),
-        (180 / np.pi, 10.0, "not the state"),
-        (180 / np.pi, 0.2, "not 10 deg"),
-        (180 / np.pi, None, "is None"),
-        (float("inf"), 0.17, "finite"),
+        (None, None, "one finite number"),  # the scaffold's placeholder
+        (np.pi / 180, np.radians, "inverse"),
+        (57.2958, np.radians, "rounded"),  # the printed value is not the exact one
+        (57.0, np.radians, "not the number printed"),
+        (180 / np.pi, lambda y: y * 180 / np.pi, "multiplies"),
+        (180 / np.pi, lambda y: y, "reading itself"),
+        (180 / np.pi, lambda y: np.radians(10.0), "whatever the reading"),
+        (180 / np.pi, lambda y: y / 57.2958, "the check allows"),
+        (180 / np.pi, 0.174533, "should be a function"),  # a number instead of a function
+        (180 / np.pi, lambda y: None, "one finite number"),
+        (180 / np.pi, _raise, "raised RuntimeError"),
+        (float("inf"), np.radians, "one finite number"),
+        ("fifty-seven", np.radians, "one finite number"),
     ],
 )
 def test_c_factor_rejects(factor, x1, fragment, capsys):
-    assert_rejected(check_c_factor(factor, x1), capsys, fragment)
+    out = assert_rejected(check_c_factor(factor, x1), capsys, fragment)
+    assert_no_passing_value(out, [180 / np.pi, *np.radians([10.0, -20.0, 0.5])])
+
+
+def test_c_factor_second_hint_differs(capsys):
+    check_c_factor(57.2958, np.radians)
+    first = capsys.readouterr().out
+    check_c_factor(57.2958, np.radians, hint=2)
+    assert capsys.readouterr().out != first
+
+
+def test_receding_right_option_accepted(capsys):
+    assert_accepted(check_receding_choice("b"), capsys)
+    assert_accepted(check_receding_choice(" B"), capsys)
+
+
+@pytest.mark.parametrize(("letter", "words"), [
+    ("a", "open-loop"), ("c", "average"), ("d", "whole plan")])
+def test_receding_each_wrong_option_has_its_feedback(letter, words, capsys):
+    assert_rejected(check_receding_choice(letter), capsys, words, f"({letter})")
+    check_receding_choice(letter, hint=2)
+    second = capsys.readouterr().out
+    check_receding_choice(letter)
+    assert capsys.readouterr().out != second
+
+
+@pytest.mark.parametrize("value", [*JUNK, "", "e"])
+def test_receding_junk_rejected(value, capsys):
+    assert_rejected(check_receding_choice(value), capsys, "letters")
+    assert sorted(RECEDING_OPTIONS) == ["a", "b", "c", "d"]
+
+
+@pytest.mark.parametrize("value", JUNK)
+def test_chapter1_function_checks_never_raise_on_listed_junk(value, capsys):
+    for check in (check_deg_to_rad, check_irb360_radii):
+        assert check(value) is False
+        assert check(lambda *args: value) is False
+        assert check(lambda *args: (lambda: value)) is False
+    assert check_c_factor(value, np.radians) is False
+    assert check_c_factor(180 / np.pi, value) is False
+    assert check_c_factor(180 / np.pi, lambda y: value) is False
+    assert capsys.readouterr().out.count("Not yet:") == 9
 
 
 @settings(max_examples=100, deadline=None)
@@ -99,9 +207,10 @@ def test_c_factor_rejects(factor, x1, fragment, capsys):
     st.one_of(st.none(), st.floats(allow_nan=True, allow_infinity=True), st.text(max_size=3)),
     st.one_of(st.none(), st.floats(allow_nan=True, allow_infinity=True), st.integers()),
 )
-def test_chapter1_number_checks_never_raise(a, b):
-    assert check_irb360_radii(a, b) in (True, False)
-    assert check_c_factor(a, b) in (True, False)
+def test_chapter1_checks_never_raise(a, b):
+    assert check_irb360_radii(lambda sb, sp: (a, b)) is False
+    assert check_c_factor(a, lambda y: b) is False
+    assert check_deg_to_rad(lambda x: a) in (True, False)
 
 
 # ---------------------------------------------------------------- chapter 2
@@ -151,7 +260,9 @@ def _raises(robot, i):
     ],
 )
 def test_base_joint_rejects(func, fragment, capsys):
-    assert_rejected(check_base_joint(func), capsys, fragment)
+    out = assert_rejected(check_base_joint(func), capsys, fragment)
+    values = [robot.base_joints for robot in _robots()]
+    assert_no_passing_value(out, [values, 1e3 * np.asarray(values)])
 
 
 def test_elbow_accepts_reference(capsys):
@@ -187,13 +298,16 @@ def _elbows_in_place(robot, theta):
         (lambda robot, theta: np.roll(ref_elbows(robot, theta), 1, axis=0), "wrong order"),
         (_elbows_forearm, "robot.forearm"),
         (lambda robot, theta: ref_elbows(robot, theta)[0], "shape (3,)"),
-        (lambda robot, theta: ref_elbows(robot, theta) * 1e3, "expected"),
+        (lambda robot, theta: ref_elbows(robot, theta) * 1e3, "the check allows"),
         (lambda robot, theta: 1 / 0, "raised ZeroDivisionError"),
         (_elbows_in_place, "returned None"),
     ],
 )
 def test_elbow_rejects(func, fragment, capsys):
-    assert_rejected(check_elbow(func), capsys, fragment)
+    out = assert_rejected(check_elbow(func), capsys, fragment)
+    values = np.concatenate([np.ravel(elbow_positions(robot, theta)) for robot in _robots()
+                             for theta in _elbow_cases(robot)])
+    assert_no_passing_value(out, [values, 1e3 * values])
 
 
 def test_elbow_hard_coded_robot_is_caught(capsys):
@@ -217,3 +331,61 @@ def test_chapter2_checks_never_raise(answer):
     assert check_base_joint(lambda robot, i: answer) is False
     assert check_elbow(lambda robot, theta: answer) is False
     assert check_deg_to_rad(lambda a: answer) is False
+
+
+def test_chapter2_function_checks_second_hint_differs(capsys):
+    for check, wrong in ((check_base_joint, _degrees_mistake), (check_elbow, _elbows_up),
+                         (check_elbow, lambda robot, theta: ref_elbows(robot, theta) * 2)):
+        check(wrong)
+        first = capsys.readouterr().out
+        check(wrong, hint=2)
+        assert capsys.readouterr().out != first
+
+
+@pytest.mark.parametrize("value", JUNK)
+def test_chapter2_function_checks_never_raise_on_listed_junk(value, capsys):
+    for check in (check_base_joint, check_elbow):
+        assert check(value) is False
+        assert check(lambda *args: value) is False
+        assert check(lambda *args: (lambda: value)) is False
+    assert capsys.readouterr().out.count("Not yet:") == 6
+
+
+CHOICES = [
+    (check_translation_choice, TRANSLATION_OPTIONS, "b",
+     {"a": "mechanism", "c": "gravity", "d": "rotate freely"}),
+    (check_sideways_choice, SIDEWAYS_OPTIONS, "b",
+     {"a": "up or down", "c": "reversed", "d": "point partly away"}),
+]
+
+
+@pytest.mark.parametrize(("check", "options", "right", "feedback"), CHOICES,
+                         ids=lambda x: getattr(x, "__name__", ""))
+def test_chapter2_choices(check, options, right, feedback, capsys):
+    assert sorted(options) == ["a", "b", "c", "d"]
+    assert_accepted(check(right), capsys)
+    for letter, words in feedback.items():
+        assert_rejected(check(letter), capsys, words, f"({letter})")
+    for value in [*JUNK, "", "e"]:
+        assert_rejected(check(value), capsys, "letters")
+
+
+def test_chapter2_choice_hints_differ(capsys):
+    for check in (check_translation_choice, check_sideways_choice):
+        check("a")
+        first = capsys.readouterr().out
+        check("a", hint=2)
+        assert capsys.readouterr().out != first
+
+
+@pytest.mark.parametrize("robot", [DeltaRobot.preset(n) for n in DeltaRobot.PRESETS],
+                         ids=lambda r: r.name)
+def test_sideways_answer_is_what_ik_gives(robot):
+    """The right option is true: a small move towards -y lowers theta_1 and raises
+    theta_2 = theta_3."""
+    from deltalib import fk, ik
+
+    home = fk(robot, np.zeros(3))
+    theta = ik(robot, home + [0.0, -0.02, 0.0])
+    assert theta[0] < 0 < theta[1]
+    assert theta[1] == pytest.approx(theta[2], abs=1e-12)
