@@ -195,7 +195,7 @@ def check_holding_torque(
         if not ok:
             return False
         at = f"at theta = {_deg(theta)} with a {mass} kg payload"
-        problem = _shape_problem(got, (3,), "your torques", at)
+        problem = _shape_problem(got, (3,), "your torque vector", at)
         if problem:
             return fail(problem, tiered_hint((
                 "return a numpy array of shape (3,): one torque per joint, in N m",
