@@ -100,7 +100,9 @@ def check_deg_to_rad(func: Callable[[Any], Any], hint: int = 1) -> bool:
                         "multiplying by a constant keeps every angle finite")
         if np.allclose(g, angle) and np.any(np.asarray(angle) != 0):
             return fail(f"deg_to_rad({shown}) returned the angle unchanged", tiered_hint((
-                "the function must convert", "one full turn is 360 deg = 2 pi rad"), hint))
+                "one full turn is 360 deg, and also 2 pi rad",
+                "so one degree is how many radians? NumPy's np.pi is pi, and its "
+                "arithmetic works on arrays element by element"), hint))
         if np.allclose(g, np.degrees(angle)):
             return fail(f"deg_to_rad({shown}) multiplies by 180 / pi", tiered_hint((
                 "that converts radians to degrees", "multiply by pi / 180 instead"), hint))
