@@ -1,18 +1,38 @@
 """The checks of chapter 12 accept the reference answers, reject typical wrong ones with
-a message, and never raise."""
+their hint, never raise on junk, and never print a passing value."""
 
 from __future__ import annotations
+
+import re
 
 import control as ct
 import numpy as np
 import pytest
+from checks import assert_accepted, assert_rejected
 
 from deltalib.exercises import (
+    CLIPPED_LQR_OPTIONS,
+    check_clipped_lqr_choice,
     check_limits_respected,
-    check_output_disturbance_estimate,
+    check_output_offset,
     check_tuning,
 )
-from deltalib.paper import DISTURBANCE, paper_model
+from deltalib.exercises.ch12_constraints import _offset_cases
+from deltalib.paper import joint_coordinate_transform
+from deltalib.tuning import run_step
+
+JUNK = [None, 3, "text", [1, 2], {"a": 1}, float("nan"), True]
+
+
+def _numbers(text):
+    return {float(x) for x in re.findall(r"-?\d+\.\d+(?:e-?\d+)?", text)}
+
+
+def _assert_no_passing_value(out, values):
+    """No number printed equals (to 4 significant digits) one of the passing values."""
+    for v in np.ravel(values):
+        for p in _numbers(out):
+            assert not (abs(v) > 1e-3 and abs(p - v) <= 1e-4 * abs(v)), (p, v, out)
 
 
 # ------------------------------------------------------------------ limits checker
@@ -52,8 +72,7 @@ def only_torque(result, controller):
 
 
 def test_limits_reference_accepted(capsys):
-    assert check_limits_respected(limits_respected) is True
-    assert "Correct:" in capsys.readouterr().out
+    assert_accepted(check_limits_respected(limits_respected), capsys)
 
 
 @pytest.mark.parametrize("wrong, words", [
@@ -64,10 +83,22 @@ def test_limits_reference_accepted(capsys):
     (only_torque, "jump"),
 ])
 def test_limits_wrong_answers_rejected(wrong, words, capsys):
-    assert check_limits_respected(wrong) is False
-    out = capsys.readouterr().out
-    assert "Not yet:" in out and "Hint:" in out
-    assert words in out
+    assert_rejected(check_limits_respected(wrong), capsys, words)
+
+
+@pytest.mark.parametrize("junk", JUNK)
+def test_limits_junk_never_raises(junk, capsys):
+    assert check_limits_respected(lambda r, c: junk) is False
+    assert check_limits_respected(junk) is False
+    capsys.readouterr()
+
+
+def test_limits_hint_levels_differ(capsys):
+    check_limits_respected(forgets_first_move)
+    short = capsys.readouterr().out
+    check_limits_respected(forgets_first_move, hint=2)
+    long = capsys.readouterr().out
+    assert long != short and "0 N m before the run" in long
 
 
 @pytest.mark.parametrize("bad", [
@@ -84,6 +115,13 @@ def test_tuning_reference_accepted(capsys):
     assert check_tuning({"horizon": 10, "control_horizon": 2, "rate_weight": 10.0}) is True
     out = capsys.readouterr().out
     assert "Correct:" in out and "settling time" in out
+
+
+def test_tuning_hint_levels_differ(capsys):
+    check_tuning({})
+    short = capsys.readouterr().out
+    check_tuning({}, hint=2)
+    assert capsys.readouterr().out != short
 
 
 def test_tuning_other_solution_accepted(capsys):
@@ -123,35 +161,93 @@ def test_tuning_bad_answers_never_raise(bad, words, capsys):
 
 
 # ------------------------------------------------------------------ DC gain
-def test_dc_gain_reference_accepted(capsys):
-    d_hat = ct.dcgain(paper_model()) @ DISTURBANCE
-    assert check_output_disturbance_estimate(d_hat, DISTURBANCE) is True
-    assert "Correct:" in capsys.readouterr().out
+def my_output_offset(model, w):
+    """Reference answer."""
+    return ct.dcgain(model) @ np.asarray(w, dtype=float)
+
+
+def _offset_values():
+    return np.concatenate([my_output_offset(m, w) for _, m, w in _offset_cases()])
+
+
+def test_output_offset_reference_accepted(capsys):
+    assert_accepted(check_output_offset(my_output_offset), capsys)
     # the discrete model has the same DC gain
-    sysd = ct.c2d(paper_model(), 0.05)
-    assert check_output_disturbance_estimate(ct.dcgain(sysd) @ DISTURBANCE, DISTURBANCE)
+    assert_accepted(check_output_offset(
+        lambda m, w: ct.dcgain(ct.c2d(m, 0.05)) @ w), capsys)
+    # and so has -C A^-1 B
+    assert_accepted(check_output_offset(
+        lambda m, w: -m.C @ np.linalg.solve(m.A, m.B) @ w), capsys)
 
 
-@pytest.mark.parametrize("make, words", [
-    (lambda G, w: np.zeros(3), "not the steady-state"),  # the scaffold
-    (lambda G, w: w, "input"),
-    (lambda G, w: -G @ w, "sign"),
-    (lambda G, w: np.linalg.solve(G, w), "solve"),
-    (lambda G, w: np.radians(G @ w), "radians"),
-    (lambda G, w: G.T @ w, "off by"),
+_PAPER_ANSWER = my_output_offset(*_offset_cases()[0][1:])
+
+
+@pytest.mark.parametrize("wrong, words", [
+    (lambda m, w: np.zeros(m.noutputs), "not the steady-state"),  # the scaffold
+    (lambda m, w: w, "input"),
+    (lambda m, w: -ct.dcgain(m) @ w, "sign"),
+    (lambda m, w: np.linalg.solve(ct.dcgain(m), w), "solve"),
+    (lambda m, w: np.radians(ct.dcgain(m) @ w), "radians"),
+    (lambda m, w: m.C @ np.linalg.solve(m.A, m.B) @ w, "sign"),
+    (lambda m, w: ct.dcgain(m).T @ w, "furthest off"),
+    (lambda m, w: 1.001 * ct.dcgain(m) @ w, "check allows"),
+    (lambda m, w: _PAPER_ANSWER, "copied"),           # a hard-coded number
+    (lambda m, w: np.zeros(2), "shape"),
+    (lambda m, w: 1 / 0, "ZeroDivisionError"),
 ])
-def test_dc_gain_wrong_answers_rejected(make, words, capsys):
-    G = ct.dcgain(paper_model())
-    assert check_output_disturbance_estimate(make(G, DISTURBANCE), DISTURBANCE) is False
-    out = capsys.readouterr().out
-    assert "Not yet:" in out and "Hint:" in out and words in out
+def test_output_offset_wrong_answers_rejected(wrong, words, capsys):
+    out = assert_rejected(check_output_offset(wrong), capsys, words)
+    _assert_no_passing_value(out, _offset_values())
 
 
-@pytest.mark.parametrize("d_hat, w", [
-    (None, DISTURBANCE), ("abc", DISTURBANCE), ([1.0, 2.0], DISTURBANCE),
-    ([np.nan, 0.0, 0.0], DISTURBANCE), (np.zeros(3), None), (np.zeros(3), [1.0, np.inf, 0]),
-    (np.zeros((3, 3)), DISTURBANCE),
-])
-def test_dc_gain_bad_answers_never_raise(d_hat, w, capsys):
-    assert check_output_disturbance_estimate(d_hat, w) is False
-    assert "Not yet:" in capsys.readouterr().out
+@pytest.mark.parametrize("junk", JUNK)
+def test_output_offset_junk_never_raises(junk, capsys):
+    assert check_output_offset(lambda m, w: junk) is False
+    assert check_output_offset(junk) is False
+    capsys.readouterr()
+
+
+def test_output_offset_hint_levels_differ(capsys):
+    check_output_offset(lambda m, w: w)
+    short = capsys.readouterr().out
+    check_output_offset(lambda m, w: w, hint=2)
+    assert capsys.readouterr().out != short
+
+
+# ------------------------------------------------------------------ the clipped LQR
+def test_clipped_choice_right_letter_accepted(capsys):
+    assert_accepted(check_clipped_lqr_choice("c"), capsys)
+    assert_accepted(check_clipped_lqr_choice(" C "), capsys)
+
+
+@pytest.mark.parametrize("letter", sorted(set(CLIPPED_LQR_OPTIONS) - {"c"}))
+def test_clipped_choice_wrong_letters_get_their_own_feedback(letter, capsys):
+    out = assert_rejected(check_clipped_lqr_choice(letter), capsys, f"({letter})")
+    assert "(c)" not in out
+    check_clipped_lqr_choice(letter, hint=2)
+    assert capsys.readouterr().out != out
+
+
+@pytest.mark.parametrize("junk", JUNK + ["", "e"])
+def test_clipped_choice_junk_never_raises(junk, capsys):
+    assert check_clipped_lqr_choice(junk) is False
+    assert "Not yet" in capsys.readouterr().out
+
+
+# ------------------------------------------------ run_step starts from the measurement
+def test_run_step_starts_the_estimate_from_the_first_measurement():
+    """Chapter 12's run that starts 3 deg above a soft limit (issue 14): the estimate
+    starts at rest at the measured angles, so the first disturbance estimate is zero
+    and the slack is the violation one sample ahead, a few degrees, not 1e3 deg."""
+    T = joint_coordinate_transform()
+    x0 = np.linalg.solve(T, np.r_[np.radians([28.0, 0.0, 0.0]), np.zeros(3)])
+    res, rec = run_step(30.0, 1.0, record=True, x0=x0, y_max=[25.0, np.inf, np.inf],
+                        u_min=-0.6, u_max=0.6, du_max=0.4)
+    assert np.abs(rec.disturbance[0]).max() < 1e-9
+    assert 0 < rec.slack[0] < 3.0
+    # the slack is the violation the next measurement shows
+    assert np.isclose(rec.slack[0], res.y[1, 0] - 25.0, atol=1e-6)
+    # and without x0 nothing changes: the estimate starts at zero, as before
+    _, rec0 = run_step(10.0, 0.2, record=True)
+    assert np.abs(rec0.disturbance[0]).max() < 1e-9

@@ -4,11 +4,14 @@
   the controller's torque and torque-rate limits;
 * :func:`check_tuning`: controller settings that meet a step-response specification,
   checked by running them;
-* :func:`check_output_disturbance_estimate`: the steady-state value of the output
-  disturbance estimate under a constant torque disturbance (a DC gain).
+* :func:`check_output_offset`: a function computing the steady-state value of the
+  output disturbance estimate under a constant torque disturbance (a DC gain);
+* :func:`check_clipped_lqr_choice`: why the clipped LQR runs away with a larger torque
+  limit (a choice among :data:`CLIPPED_LQR_OPTIONS`).
 
 Each check prints ``Correct: ...`` and returns True, or prints ``Not yet: ...`` and a
-``Hint: ...`` and returns False. None of them raises on a wrong answer.
+``Hint: ...`` and returns False; ``hint=2`` gives a more detailed hint. None of them
+raises on a wrong answer, and no message gives the expected answer.
 """
 
 from __future__ import annotations
@@ -25,12 +28,23 @@ from .. import paper as _paper
 from ..mpc import MPCSolverError
 from ..simulation import SimulationResult
 from ..tuning import run_step, summarize_run
-from ._common import call_student, fail, succeed
+from ._common import (
+    array_or_none,
+    call_student,
+    close,
+    fail,
+    grade_choice,
+    miss_text,
+    succeed,
+    tiered_hint,
+)
 
 __all__ = [
+    "CLIPPED_LQR_OPTIONS",
     "TUNING_SPEC",
+    "check_clipped_lqr_choice",
     "check_limits_respected",
-    "check_output_disturbance_estimate",
+    "check_output_offset",
     "check_tuning",
 ]
 
@@ -136,7 +150,8 @@ def _limit_cases() -> list[tuple[str, SimulationResult, _Limits]]:
     return cases
 
 
-def check_limits_respected(func: Callable[[SimulationResult, Any], Any]) -> bool:
+def check_limits_respected(func: Callable[[SimulationResult, Any], Any],
+                           hint: int = 1) -> bool:
     """Check a function ``func(result, controller) -> bool`` that verifies the limits.
 
     The function gets a :class:`~deltalib.simulation.SimulationResult` and an object
@@ -151,6 +166,8 @@ def check_limits_respected(func: Callable[[SimulationResult, Any], Any]) -> bool
     ----------
     func : callable
         The student's function.
+    hint : int, default 1
+        1 for a short hint, 2 for a more detailed one.
 
     Returns
     -------
@@ -161,6 +178,16 @@ def check_limits_respected(func: Callable[[SimulationResult, Any], Any]) -> bool
     if not callable(func):
         return fail(f"pass your function itself, got {type(func).__name__}",
                     "check_limits_respected(limits_respected), without calling it")
+    false_alarm = tiered_hint((
+        "a run that keeps every limit must give True: look at how you compare each "
+        "joint with its limits, at rounding, and at joints without a rate limit",
+        "controller.u_max is an array, one limit per joint, that broadcasts against the "
+        "columns of result.u; allow 1e-9 for rounding; inf compares as no limit"), hint)
+    missed = tiered_hint((
+        "a run that breaks a limit must give False: which of the three tests (upper "
+        "torque, lower torque, move) did not see it?",
+        "test u <= u_max, u >= u_min and |moves| <= du_max at every sample; the moves "
+        "include the first one, from the 0 N m before the run to u[0]"), hint)
     for what, result, lim in _limit_cases():
         expected_problem = _reference_violation(result.u, lim.u_min, lim.u_max, lim.du_max,
                                                 np.zeros(3))
@@ -172,20 +199,15 @@ def check_limits_respected(func: Callable[[SimulationResult, Any], Any]) -> bool
             return fail(f"your function returned None for {what}: did you forget to return?",
                         "end it with return True or return False (or a comparison)")
         if not isinstance(got, (bool, np.bool_)):
-            return fail(f"your function returned {got!r} for {what}; it should return one "
-                        "True or False", "combine the per-sample tests with np.all(...)")
-        flag = bool(got)
-        if flag != expected:
+            return fail(f"your function returned {type(got).__name__} {got!r:.40} for "
+                        f"{what}; it should return one True or False",
+                        "combine the per-sample tests into one answer with np.all(...)")
+        if bool(got) != expected:
             if expected:
                 return fail(f"your function says the limits were broken in {what}, but they "
-                            "were not", "compare each joint with its own limit "
-                            "(controller.u_max is an array), allow 1e-9 for rounding, and "
-                            "remember that du_max = inf means no rate limit")
+                            "were not", false_alarm)
             return fail(f"your function says the limits held in {what}, but "
-                        f"{expected_problem}",
-                        "test u_max, u_min and the moves; the first move counts from the "
-                        "input before the run: np.diff(np.vstack([np.zeros(3), result.u]), "
-                        "axis=0)")
+                        f"{expected_problem}", missed)
     return succeed("your function tells runs that keep the limits from runs that break "
                    "them, including the first move and per-joint limits.")
 
@@ -194,7 +216,7 @@ def check_limits_respected(func: Callable[[SimulationResult, Any], Any]) -> bool
 _FORBIDDEN = ("u_min", "u_max", "du_max", "dt", "model", "y_min", "y_max")
 
 
-def check_tuning(controller_kwargs: Any) -> bool:
+def check_tuning(controller_kwargs: Any, hint: int = 1) -> bool:
     """Run ``deltalib.paper.controller(**controller_kwargs)`` against a specification.
 
     The run is a step of :data:`TUNING_SPEC` ``["step_deg"]`` (30 deg) on all three
@@ -208,6 +230,8 @@ def check_tuning(controller_kwargs: Any) -> bool:
     controller_kwargs : dict
         Keyword arguments for :func:`deltalib.paper.controller`, e.g.
         ``{"horizon": 10, "control_horizon": 2, "rate_weight": 0.1}``.
+    hint : int, default 1
+        1 for a short hint, 2 for a more detailed one.
 
     Returns
     -------
@@ -215,8 +239,12 @@ def check_tuning(controller_kwargs: Any) -> bool:
     """
 
     spec = TUNING_SPEC
-    hint = ("try other horizon, control_horizon and rate_weight values, e.g. in the "
-            "explorer or the grid of this chapter")
+    level = hint
+    hint = tiered_hint((
+        "try other horizon, control_horizon and rate_weight values, e.g. in the explorer "
+        "or the grid of this chapter",
+        "read the grid figure: which rate weight changes how the two planned moves share "
+        "the work? and what do more free moves over a longer horizon give?"), level)
     if not isinstance(controller_kwargs, dict):
         return fail(f"give the settings as a dict, got {type(controller_kwargs).__name__}",
                     'for example {"horizon": 10, "control_horizon": 2, "rate_weight": 0.1}')
@@ -248,8 +276,9 @@ def check_tuning(controller_kwargs: Any) -> bool:
     if peak_angle > 3 * spec["step_deg"]:
         return fail(f"with {controller_kwargs} the joints run away (|angle| up to "
                     f"{peak_angle:.3g} deg for a {spec['step_deg']:g} deg step): the closed "
-                    "loop is unstable", hint + "; a short horizon with a large rate weight "
-                    "cannot hold this unstable robot")
+                    "loop is unstable", hint if level != 2 else "a short horizon with a "
+                    "large rate weight does not see the robot falling away: lengthen the "
+                    "horizon or lower the rate weight")
     problem = _reference_violation(result.u, np.full(3, -spec["torque_limit"]),
                                    np.full(3, spec["torque_limit"]),
                                    np.full(3, spec["rate_limit"]), np.zeros(3))
@@ -262,12 +291,13 @@ def check_tuning(controller_kwargs: Any) -> bool:
                     "report it")
     if not m.settled or m.settling_time > spec["settling_time"] + 1e-9:
         return fail(f"with {controller_kwargs}: {summary}; the joints must settle within "
-                    f"{spec['settling_time']} s", hint + "; the default p = 10, m = 2 "
-                    "settles in 0.65 s: one more free move or a larger rate weight helps")
+                    f"{spec['settling_time']} s", hint if level != 2 else "the paper's "
+                    "p = 10, m = 2 is just too slow: a larger rate weight, or more free "
+                    "moves over a longer horizon, lets the plan brake in time")
     if m.overshoot >= spec["overshoot"]:
         return fail(f"with {controller_kwargs}: {summary}; the overshoot must stay below "
-                    f"{spec['overshoot']} deg", hint + "; a longer prediction horizon sees "
-                    "the overshoot coming")
+                    f"{spec['overshoot']} deg", hint if level != 2 else "a longer "
+                    "prediction horizon sees the overshoot coming")
     if m.steady_state_error >= spec["steady_state_error"]:
         return fail(f"with {controller_kwargs}: {summary}; the final error must be below "
                     f"{spec['steady_state_error']} deg", hint)
@@ -275,69 +305,154 @@ def check_tuning(controller_kwargs: Any) -> bool:
 
 
 # ------------------------------------------------------------------ DC gain exercise
-def check_output_disturbance_estimate(d_hat: Any, disturbance: Any) -> bool:
-    """Check the steady-state output-disturbance estimate for a constant torque.
+def _offset_cases() -> list[tuple[str, ct.StateSpace, NDArray]]:
+    """Models and constant torques: the paper's, and two made-up stable ones."""
+    rng = np.random.default_rng(12)
+    cases = [("the paper's model and w = [0.3, -0.2, 0.25] N m", _paper.paper_model(),
+              np.array([0.3, -0.2, 0.25])),
+             ("the paper's model and w = [-0.1, 0.4, 0.05] N m", _paper.paper_model(),
+              np.array([-0.1, 0.4, 0.05]))]
+    for n, m in ((4, 3), (5, 2)):
+        a = rng.normal(size=(n, n))
+        a = a - (np.abs(np.linalg.eigvals(a)).max() + 0.5) * np.eye(n)  # stable
+        sys = ct.ss(a, rng.normal(size=(n, m)), rng.normal(size=(m, n)), 0)
+        w = rng.normal(size=m)
+        cases.append((f"a made-up stable model with {m} inputs and outputs and w = "
+                      f"{np.array2string(w, precision=2)}", sys, w))
+    return cases
 
-    With ``disturbance_model="output"`` the controller explains a constant torque
-    disturbance ``w`` on the paper's model as a constant offset of the outputs. Once
-    everything has settled that offset is ``G(1) w``, the DC gain of the model (in deg
-    per N m) times ``w``.
+
+def check_output_offset(func: Callable[..., Any], hint: int = 1) -> bool:
+    """Check a function ``func(model, w) -> d_hat``, the steady-state output offset.
+
+    With ``disturbance_model="output"`` a controller explains a constant torque
+    disturbance ``w`` on its plant as a constant offset of the outputs. Once everything
+    has settled that offset is ``G(1) w``, the DC gain of the model times ``w``. The
+    check calls ``func`` on the paper's model with two torques and on two made-up
+    models, so a number copied from a run does not pass.
 
     Parameters
     ----------
-    d_hat : array_like, shape (3,)
-        The student's predicted steady-state estimate, in deg.
-    disturbance : array_like, shape (3,)
-        The torque disturbance ``w`` in N m.
+    func : callable
+        ``func(model, w)`` for a continuous ``control.StateSpace`` ``model`` and a
+        torque ``w`` (one per input), returning the offset (one per output).
+    hint : int, default 1
+        1 for a short hint, 2 for a more detailed one.
 
     Returns
     -------
     bool
+        True if the offsets agree with ``G(0) w`` to 1e-6 (relative to the largest).
     """
-    try:
-        w = np.asarray(disturbance, dtype=float).reshape(3)
-    except (TypeError, ValueError):
-        return fail(f"disturbance should be three torques in N m, got {disturbance!r}",
-                    "pass the notebook's DISTURBANCE")
-    if not np.all(np.isfinite(w)):
-        return fail("disturbance contains NaN or inf", "pass the notebook's DISTURBANCE")
-    G = np.asarray(ct.dcgain(_paper.paper_model()), dtype=float)
-    expected = G @ w
-    hint = "the steady state of y = G(s) (u + w) at s = 0: ct.dcgain(model) @ w"
-    if d_hat is None:
-        return fail("d_hat is None: did you forget to compute it?", hint)
-    try:
-        got = np.asarray(d_hat, dtype=float)
-    except (TypeError, ValueError):
-        return fail(f"d_hat should be three numbers in deg, got {d_hat!r}", hint)
-    if got.shape == (3,) and np.all(np.isfinite(got)):
-        scale = max(1.0, float(np.abs(expected).max()))
-        if np.allclose(got, w, atol=1e-6):
-            return fail("d_hat equals the torque disturbance itself: that is what the "
-                        "*input* disturbance model estimates (in N m); the output model "
-                        "estimates an offset of the angles, in deg", hint)
-        if np.allclose(got, -expected, atol=1e-6 * scale):
-            return fail("d_hat has the right size but the wrong sign", hint)
+    rtol = 1e-6
+    more = tiered_hint((
+        "at steady state the plant and the model see the same output: write both",
+        "plant: y_s = G (u_s + w); model with zero innovation: y_s = G u_s + d_hat; G is "
+        "the model's DC gain (python-control has a function for it)"), hint)
+    seen: list[NDArray] = []
+    for what, model, w in _offset_cases():
+        at = f"for {what}"
+        ok, out = call_student(func, model, w.copy(), what="your function")
+        if not ok:
+            return False
+        ny = model.noutputs
+        got = array_or_none(out)
+        if got is None:
+            return fail(f"{at} your function returned {type(out).__name__}, not numbers"
+                        + (": did you forget to return?" if out is None else ""), more)
+        if got.shape != (ny,):
+            return fail(f"{at} your offset has shape {got.shape}; give one per output, "
+                        f"shape ({ny},)", more)
+        if not np.all(np.isfinite(got)):
+            return fail(f"{at} your offset contains NaN or inf", more)
+        G = np.asarray(ct.dcgain(model), dtype=float).reshape(ny, model.ninputs)
+        expected = G @ w
+        if close(got, expected, rtol=rtol):
+            seen.append(got)
+            continue
+        if any(close(got, prev, rtol=rtol) for prev in seen):
+            return fail(f"{at} your function gives the same offset as for the case before: "
+                        "it must be computed from model and w, not copied", more)
+        if got.shape == w.shape and close(got, w, rtol=rtol):
+            return fail(f"{at} your offset equals the torque disturbance itself: that is "
+                        "what the *input* disturbance model estimates (in N m); the output "
+                        "model estimates an offset of the outputs", more)
+        if close(got, -expected, rtol=rtol):
+            return fail(f"{at} your offset has the wrong sign: the model must add it to "
+                        "explain the measurement", more)
+        if close(got, np.radians(expected), rtol=rtol):
+            return fail(f"{at} your offset looks like it is in radians; the paper's outputs "
+                        "are degrees, and so is its DC gain", more)
         with np.errstate(all="ignore"):
-            inv = np.linalg.solve(G, w)
-        if np.allclose(got, inv, atol=1e-6 * scale):
-            return fail("d_hat is G(1)^-1 w: the DC gain maps torques to angles, so "
-                        "multiply, do not solve", hint)
-        if np.allclose(got, np.radians(expected), atol=1e-6 * scale):
-            return fail("d_hat looks like it is in radians; the paper's outputs are "
-                        "degrees", hint)
-    if got.shape != (3,):
-        return fail(f"d_hat has shape {got.shape}; give one offset per angle, shape (3,)",
-                    hint)
-    if not np.all(np.isfinite(got)):
-        return fail(f"d_hat contains NaN or inf: {got}", hint)
-    scale = max(1.0, float(np.abs(expected).max()))
-    if not np.allclose(got, expected, atol=1e-6 * scale, rtol=1e-6):
-        # do not print the answer: say how far off it is, and for which angle
+            inverse = np.linalg.lstsq(G, w, rcond=None)[0] if G.shape[0] == G.shape[1] \
+                else None
+        if inverse is not None and close(got, inverse, rtol=rtol):
+            return fail(f"{at} your offset solves G d = w: the DC gain maps torques to "
+                        "outputs, so multiply, do not solve", more)
         worst = int(np.argmax(np.abs(got - expected)))
-        return fail(f"d_hat = {np.array2string(got, precision=4)} deg for w = {w} N m is not "
-                    f"the steady-state estimate; angle {worst + 1} is off by "
-                    f"{abs(got[worst] - expected[worst]):.3g} deg", hint)
-    return succeed(f"d_hat = G(1) w = {np.array2string(expected, precision=2)} deg: a "
-                   f"torque of a few tenths of a N m looks like tens of degrees of output "
-                   "offset, because the gravity stiffness that resists it is small.")
+        scale = float(np.abs(expected).max())
+        if abs(got[worst] - expected[worst]) <= 0.05 * scale:
+            unit = " deg" if model.output_labels[0].endswith("deg") else ""
+            return fail(f"{at} output {worst + 1} is close but "
+                        + miss_text(got[worst], expected[worst], atol=rtol * scale,
+                                    unit=unit), more)
+        return fail(f"{at} your offset is not the steady-state estimate; output "
+                    f"{worst + 1} is furthest off", more)
+    w = _offset_cases()[0][2]
+    d = np.asarray(ct.dcgain(_paper.paper_model()), dtype=float) @ w
+    return succeed(f"d_hat = G(0) w; for the chapter's disturbance the largest offset is "
+                   f"{np.abs(d).max():.0f} deg: a torque of a few tenths of a N m looks "
+                   "like tens of degrees of output offset, because the gravity stiffness "
+                   "that resists it is small.")
+
+
+# ------------------------------------------------------------------ the clipped LQR
+#: The options of :func:`check_clipped_lqr_choice`: why the clipped LQR, stable with a
+#: torque limit of 0.6 N m, runs away with 1.5 N m (the rate limit 0.4 N m per sample).
+CLIPPED_LQR_OPTIONS: dict[str, str] = {
+    "a": "At 1.5 N m the robot moves so far that the linearised model is no longer "
+         "valid, and the linear controller fails.",
+    "b": "The LQR's gain was computed for the torque limit of 0.6 N m; with another "
+         "limit it is the wrong gain.",
+    "c": "With more room the torque builds up further, and the rate limit needs more "
+         "samples to take it back; by the time it brakes, the joint has overshot too "
+         "far for the limited torque to stop this unstable robot.",
+    "d": "A torque limit of 1.5 N m is never reached, so the limits do not act and "
+         "the unconstrained LQR itself must be unstable.",
+}
+
+_CLIPPED_FEEDBACK = {
+    "a": ("the plant of the chapter's runs is the linear model itself: nothing "
+          "nonlinear is left but the clipping",
+          "which model does simulate(plant, ...) integrate in this chapter?"),
+    "b": ("the LQR's gain knows nothing about any limit: it is the same matrix in "
+          "every run of the sweep, only the clipping changes",
+          "where do u_min, u_max and du_max enter ClippedLQR.step?"),
+    "d": ("the unconstrained LQR settles (the run without limits), and the runs that "
+          "leave end with the torque pinned at its limit",
+          "look at the torque of a diverging run: is it at a limit?"),
+}
+
+
+def check_clipped_lqr_choice(answer: Any, hint: int = 1) -> bool:
+    """Check the choice among :data:`CLIPPED_LQR_OPTIONS` (a letter).
+
+    Parameters
+    ----------
+    answer : str
+        ``"a"``, ``"b"``, ``"c"`` or ``"d"`` (case and spaces ignored).
+    hint : int, default 1
+        1 for a short hint, 2 for a detailed one.
+
+    Returns
+    -------
+    bool
+        True for the right letter.
+    """
+    return grade_choice(
+        answer, CLIPPED_LQR_OPTIONS, "c", _CLIPPED_FEEDBACK, hint=hint,
+        first_hint="think about what the rate limit does to a large torque",
+        success="clipping makes the loop nonlinear: a tighter torque limit leaves too "
+                "little torque for the step, a looser one lets the torque build up "
+                "further than the rate limit can take back in time. Only the MPC, which "
+                "predicts both limits, is safe on both sides.")
