@@ -627,6 +627,9 @@ class ReadableMPC:
         return u + c.u_nominal
 
 
+_F64 = np.dtype(np.float64)  # (as LinearMPC's fast path checks the type)
+
+
 def step_stages(horizon: int = HORIZON, n_steps: int = 120, repeats: int = 50) -> dict:
     """Median time of each stage of one fast-path step (the body of ``LinearMPC.step``).
 
@@ -669,27 +672,20 @@ def step_stages(horizon: int = HORIZON, n_steps: int = 120, repeats: int = 50) -
                 t0 = clock()
                 fast = ctrl.fast_path
                 buf = fast.buf
-                if type(y) is np.ndarray and y.shape == (ctrl.ny,) and y.dtype.kind == "f":
+                if type(y) is np.ndarray and y.dtype is _F64 and y.shape == (ctrl.ny,):
                     buf.w_y[:] = y
-                if type(r) is np.ndarray and r.shape == (ctrl.ny,) and r.dtype.kind == "f":
-                    buf.t_r[:] = r
+                if type(r) is np.ndarray and r.dtype is _F64 and r.shape == (ctrl.ny,):
+                    buf.w_r[:] = r
                     buf.held = True
-                _ = math.isfinite(buf.w.dot(buf.w) + buf.t_r.dot(buf.t_r))
+                _ = math.isfinite(buf.w_yr.dot(buf.w_yr))
                 t1 = clock()
-                np.dot(fast.S, buf.w, out=buf.X0)
-                np.dot(fast.G_t, buf.t, out=buf.ft)
+                fast.prepare()
                 t2 = clock()
                 fast.solver.model.update(f=buf.f, bupper=buf.hi, blower=buf.lo)
                 t3 = clock()
                 z, _, flag, _ = fast.solver.model.solve()
                 t4 = clock()
-                u = buf.X0_u
-                if fast.prestabilised:
-                    u -= fast.gain @ buf.X0
-                u += z[: ctrl.nu]
-                np.dot(fast.AB, buf.X0, out=buf.other.w_x)
-                buf.other.w_u[:] = u
-                fast.buf = buf.other
+                u = fast.finish(z)
                 _ = u + ctrl.u_nominal
                 t5 = clock()
                 for name, a, b in zip(names, (t0, t1, t2, t3, t4), (t1, t2, t3, t4, t5),

@@ -141,7 +141,8 @@ class DAQPBackend:
             self.model = None
             raise MPCSolverError(_failure_message("DAQP", status, self.always_feasible),
                                  solver="DAQP", status=status)
-        return z, DAQP_STATUS.get(int(flag), f"exit flag {flag}")
+        status = DAQP_STATUS.get(flag)  # (no default: formatting one costs every step)
+        return z, f"exit flag {flag}" if status is None else status
 
     def solve(self, s: NDArray) -> tuple[NDArray, str]:
         """Solve at ``s = [X0; vec(R); 1]`` (the readable path)."""

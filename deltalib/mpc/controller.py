@@ -314,6 +314,8 @@ def _terminal_set(ctrl: LinearMPC, term, limits: Limits, margin) -> tuple[NDArra
     return np.asarray(aset.G), np.asarray(aset.g)
 
 
+_F64 = np.dtype(np.float64)  # the fast path's cheap type check compares to it
+
 def _checked_y(y: ArrayLike, ny: int) -> NDArray[np.float64]:
     """``y`` as a float array of shape (ny,), or a ValueError saying what is wrong."""
     try:
@@ -705,8 +707,31 @@ class LinearMPC:
         MPCSolverError
             If the QP solver does not find an optimal solution.
         """
-        if self._fast is not None:
-            return self._step_fast(y, r)
+        fast = self._fast
+        if fast is not None:  # the fast path (FastPath): prepare, solve, finish
+            buf = fast.buf
+            # y(k) and r(k+p) into w (cheap checks first; the full ones if unusual)
+            if type(y) is np.ndarray and y.dtype is _F64 and y.shape == self._yshape:
+                buf.w_y[:] = y
+            else:
+                buf.w_y[:] = self._checked_y(y)
+            if type(r) is np.ndarray and r.dtype is _F64 and r.shape == self._yshape:
+                buf.w_r[:] = r  # held over the horizon
+                buf.held = True
+            else:
+                self._checked_y(y)  # report a bad y before a bad r, as the readable step
+                buf.R[:] = self.reference_preview(r)
+                buf.w_r[:] = buf.R[-1]
+                buf.held = False
+            yr = buf.w_yr
+            if not math.isfinite(yr.dot(yr)):  # a NaN or inf: say which (or overflow)
+                self._checked_y(y)
+                self.reference_preview(r)
+            fast.prepare()
+            z, status = fast.solver.solve_bounds(buf.f, buf.lo, buf.hi)
+            self._raw = (buf, z, status)  # last_solution is assembled from these on demand
+            self._solution = None
+            return fast.finish(z) + self.u_nominal
         yd = self._checked_y(y) - self.y_nominal
         R = self.reference_preview(r)
         rvec = (R - self.y_nominal).ravel()
@@ -722,32 +747,6 @@ class LinearMPC:
 
     def _checked_y(self, y: ArrayLike) -> NDArray[np.float64]:
         return _checked_y(y, self.ny)
-
-    def _step_fast(self, y: ArrayLike, r: ArrayLike) -> NDArray[np.float64]:
-        """:meth:`step` on the fast path (:class:`~deltalib.mpc.fastpath.FastPath`)."""
-        fast = self._fast
-        buf = fast.buf
-        # y(k) and r(k+1..k+p) into w (cheap checks first; the full ones if unusual)
-        if type(y) is np.ndarray and y.shape == self._yshape and y.dtype.kind == "f":
-            buf.w_y[:] = y
-        else:
-            buf.w_y[:] = self._checked_y(y)
-        if type(r) is np.ndarray and r.shape == self._yshape and r.dtype.kind == "f":
-            buf.t_r[:] = r  # held over the horizon
-            buf.held = True
-        else:
-            self._checked_y(y)  # report a bad y before a bad r, as the readable step
-            buf.R[:] = self.reference_preview(r)
-            buf.t_r[:] = buf.R[-1]
-            buf.held = False
-        w, tr = buf.w, buf.t_r
-        if not math.isfinite(w.dot(w) + tr.dot(tr)):  # a NaN or inf: say which (or overflow)
-            self._checked_y(y)
-            self.reference_preview(r)
-        u, z, status = fast.step()
-        self._raw = (buf, z, status)  # last_solution is assembled from these on demand
-        self._solution = None
-        return u + self.u_nominal
 
     def __repr__(self) -> str:
         return (

@@ -5,7 +5,10 @@ input and the reference, so it is a few matrix-vector products with matrices com
 once, into preallocated buffers:
 
 1. the filtered estimate and the last input, ``X0 = [x(k|k); u(k-1)] = S w`` with
-   ``w = [x(k|k-1); y(k); u(k-1); 1]`` (``x(k|k) = (I - M C) x(k|k-1) + M y``);
+   ``w = [x(k|k-1); u(k-1); y(k); r(k+p); 1]`` (``x(k|k) = (I - M C) x(k|k-1) + M y``),
+   and in the same product the part of the input that does not depend on the QP,
+   ``u(k-1) - K X0`` (``K`` the pre-stabilising gain, zero for plain condensing), and a
+   copy of ``r(k+p)``: ``[u(k-1) - K X0; X0; r(k+p)] = S_head w``;
 2. in one product on ``t = [X0; r; 1]``, the linear term of the QP, ``f = F_held t``,
    when the reference is held over the horizon (the usual case: the reference's ``p``
    rows collapse into ``ny`` columns composed once), and every bound of the QP,
@@ -14,10 +17,14 @@ once, into preallocated buffers:
    ``-inf``/``inf`` bounds come out of the same product);
 3. with a reference preview, ``f = F [X0; vec(R); 1]`` instead.
 
-DAQP then solves, warm started. After it, ``x(k+1|k) = [A B] [x(k|k); u(k)]`` is written
-straight into the ``w`` of the next step. There are two sets of buffers, used in turn,
-so that the last plan (:attr:`~deltalib.mpc.LinearMPC.last_solution`) can be assembled
-from the last step's buffers only when someone asks for it.
+DAQP then solves, warm started. After it, with the first move ``z[:nu]`` copied in front
+of them, one product on ``[z[:nu]; u(k-1) - K X0; x(k|k)]`` writes ``u(k) = u(k-1) - K X0
++ z[:nu]`` and ``x(k+1|k) = A x(k|k) + B u(k)`` straight into the ``w`` of the next step.
+The buffer ``t = [z[:nu]; u(k-1) - K X0; X0; r(k+p); 1]`` is laid out so that every
+product reads and writes contiguous slices. There are two sets of
+buffers, used in turn, so that the last plan
+(:attr:`~deltalib.mpc.LinearMPC.last_solution`) can be assembled from the last step's
+buffers only when someone asks for it.
 
 The nominal point (``y`` and ``R`` arrive in absolute units) is folded into the constant
 columns. The readable version of the same computation is :meth:`DAQPBackend.solve
@@ -39,8 +46,8 @@ __all__ = ["FastPath"]
 class _Buffers:
     """One set of preallocated arrays of the fast path."""
 
-    __slots__ = ("w", "w_x", "w_y", "w_u", "t", "X0", "X0_u", "t_r", "s", "R", "held", "ft",
-                 "f", "bounds", "lo", "hi", "other")
+    __slots__ = ("w", "w_x", "w_u", "w_xu", "w_y", "w_r", "w_yr", "t", "head", "z0", "zux", "g_in",
+                 "X0", "t_r", "s", "R", "held", "ft", "f", "bounds", "lo", "hi", "other")
 
 
 class FastPath:
@@ -62,17 +69,21 @@ class FastPath:
     ----------
     S : ndarray
         ``X0 = S w``.
+    S_head : ndarray
+        ``[u(k-1) - K X0; X0; r(k+p)] = S_head w``: the first product of a step.
     F_held, F : ndarray
         The linear term's maps for a held reference and for a preview.
     G_bounds : ndarray
         ``[lower; upper] = G_bounds [X0; r(k+p); 1]`` (simple bounds, then rows).
     G_t : ndarray
-        ``[F_held; G_bounds]``: both in one product.
+        ``[F_held; G_bounds]``: both in one product, on ``[u(k-1) - K X0; X0; r(k+p); 1]``
+        (the first ``nu`` columns are zero).
     gain : ndarray, shape (nu, nx + nu)
         The pre-stabilising gain: ``du(k) = z[:nu] - gain @ X0``.
-    AB : ndarray
-        ``[A B]`` of the time update.
-    buf : the current buffers (``w``, ``t = [X0; r(k+p); 1]``, ``s``, ``f``, ``lo``, ``hi``)
+    BA : ndarray
+        ``[[B, B, A], [I, I, 0]]``: ``[x(k+1|k); u(k)]`` from
+        ``[z[:nu]; u(k-1) - K X0; x(k|k)]``.
+    buf : the current buffers (``w``, ``t``, ``s``, ``f``, ``lo``, ``hi``)
     """
 
     def __init__(self, qp: CondensedQP, filter_gain: NDArray, A: NDArray, B: NDArray,
@@ -82,12 +93,12 @@ class FastPath:
         p = qp.prediction.Y_x.shape[0] // ny
         n, nz = nx + nu, qp.nz
         self.dims = (nx, ny, nu, p)
-        # 1. X0 = S w, w = [x(k|k-1); y; u(k-1); 1]
-        S = np.zeros((n, nx + ny + nu + 1))
+        # 1. X0 = S w, w = [x(k|k-1); u(k-1); y; r(k+p); 1]
+        S = np.zeros((n, n + 2 * ny + 1))
         S[:nx, :nx] = np.eye(nx) - filter_gain @ C
-        S[:nx, nx:nx + ny] = filter_gain
+        S[:nx, n:n + ny] = filter_gain
         S[:nx, -1] = -filter_gain @ y_nominal
-        S[nx:, nx + ny:nx + ny + nu] = np.eye(nu)
+        S[nx:, nx:n] = np.eye(nu)
         self.S = S
         # 2. f on [X0; vec(R); 1] and, with the reference held, on [X0; r; 1]
         self.r_nominal = r_nom = np.tile(y_nominal, p)
@@ -99,11 +110,19 @@ class FastPath:
                                  F[:, -1:]])
         # 3. the bounds on [X0; r(k+p); 1]
         self.G_bounds = self._bound_rows(qp, n, p, ny, y_nominal)
-        # f (held reference) and the bounds act on the same vector: one product
-        self.G_t = np.vstack([self.F_held, self.G_bounds])
-        self.gain = qp.prediction.gain
-        self.prestabilised = bool(np.any(self.gain))
-        self.AB = np.hstack([A, B])
+        # f (held reference) and the bounds act on the same vector: one product; its
+        # first nu columns (for u(k), which t holds first) are zero
+        G_t = np.vstack([self.F_held, self.G_bounds])
+        self.G_t = np.hstack([np.zeros((G_t.shape[0], nu)), G_t])
+        self.gain = K = qp.prediction.gain
+        pick_u = np.zeros((nu, S.shape[1]))
+        pick_u[:, nx:n] = np.eye(nu)
+        pick_r = np.zeros((ny, S.shape[1]))
+        pick_r[:, n + ny:n + 2 * ny] = np.eye(ny)
+        self.S_head = np.vstack([pick_u - K @ S, S, pick_r])  # [u(k-1) - K X0; X0; r]
+        # [x(k+1|k); u(k)] = [[B, B, A], [I, I, 0]] [z[:nu]; u(k-1) - K X0; x(k|k)]
+        eye = np.eye(nu)
+        self.BA = np.block([[B, B, A], [eye, eye, np.zeros((nu, nx))]])
         self.nu, self.nx, self.nz = nu, nx, nz
         self.bufs = [self._buffers() for _ in range(2)]
         self.bufs[0].other, self.bufs[1].other = self.bufs[1], self.bufs[0]
@@ -139,12 +158,16 @@ class FastPath:
         nx, ny, nu, p = self.dims
         n, nb = nx + nu, self.G_bounds.shape[0] // 2
         b = _Buffers()
-        b.w = np.zeros(nx + ny + nu + 1)
+        b.w = np.zeros(n + 2 * ny + 1)  # [x(k|k-1); u(k-1); y(k); r(k+p); 1]
         b.w[-1] = 1.0
-        b.w_x, b.w_y, b.w_u = b.w[:nx], b.w[nx:nx + ny], b.w[nx + ny:nx + ny + nu]
-        b.t = np.zeros(n + ny + 1)
+        b.w_x, b.w_u, b.w_xu = b.w[:nx], b.w[nx:n], b.w[:n]
+        b.w_y, b.w_r, b.w_yr = b.w[n:n + ny], b.w[n + ny:n + 2 * ny], b.w[n:n + 2 * ny]
+        # t = [z[:nu]; u(k-1) - K X0; x(k|k); u(k-1); r(k+p); 1]
+        b.t = np.zeros(2 * nu + n + ny + 1)
         b.t[-1] = 1.0
-        b.X0, b.X0_u, b.t_r = b.t[:n], b.t[nx:n], b.t[n:n + ny]
+        b.z0, b.head, b.zux = b.t[:nu], b.t[nu:2 * nu + n + ny], b.t[:2 * nu + nx]
+        b.X0, b.t_r = b.t[2 * nu:2 * nu + n], b.t[2 * nu + n:2 * nu + n + ny]
+        b.g_in = b.t[nu:]  # what G_t multiplies
         b.s = np.zeros(n + p * ny + 1)
         b.s[-1] = 1.0
         b.R = b.s[n:n + p * ny].reshape(p, ny)
@@ -168,27 +191,37 @@ class FastPath:
         """The reference rows ``r(k+1..k+p)`` (absolute) that ``buf`` was stepped with."""
         return np.tile(buf.t_r, (self.dims[3], 1)) if buf.held else buf.R.copy()
 
+    def prepare(self) -> None:
+        """Stage 1 of :meth:`step`: the estimate, the linear term and the bounds."""
+        b = self.buf
+        np.dot(self.S_head, b.w, out=b.head)  # [u(k-1) - K X0; x(k|k); u(k-1); r]
+        np.dot(self.G_t, b.g_in, out=b.ft)  # f (held reference) and every bound
+        if not b.held:  # a preview: f takes every reference row
+            b.s[: b.X0.size] = b.X0
+            np.dot(self.F, b.s, out=b.f)
+
+    def finish(self, z: NDArray) -> NDArray:
+        """Stage 3 of :meth:`step`: ``u(k)`` from the solver's ``z``, then ``x(k+1|k)``.
+
+        Returns ``u(k)`` (deviation from nominal), a view into the next step's ``w``.
+        """
+        b = self.buf
+        b.z0[:] = z[: self.nu]
+        nxt = b.other
+        np.dot(self.BA, b.zux, out=nxt.w_xu)  # [x(k+1|k); u(k)]
+        self.buf = nxt
+        return nxt.w_u
+
     def step(self) -> tuple[NDArray, NDArray, str]:
         """One step from the ``y`` and the reference already written into ``buf``.
 
         The caller writes ``y`` into ``buf.w_y`` and either a held reference into
-        ``buf.t_r`` (``buf.held = True``) or the preview into ``buf.R`` and its last row
-        into ``buf.t_r`` (``buf.held = False``). Returns the input ``u(k)`` (deviation
+        ``buf.w_r`` (``buf.held = True``) or the preview into ``buf.R`` and its last row
+        into ``buf.w_r`` (``buf.held = False``). Returns the input ``u(k)`` (deviation
         from nominal; a view, copy it to keep), the solution ``z`` and the status.
+        :meth:`prepare`, the solver and :meth:`finish` in turn.
         """
+        self.prepare()
         b = self.buf
-        np.dot(self.S, b.w, out=b.X0)  # [x(k|k); u(k-1)]
-        np.dot(self.G_t, b.t, out=b.ft)  # f (for a held reference) and every bound
-        if not b.held:  # a preview: f takes every reference row
-            b.s[: b.X0.size] = b.X0
-            np.dot(self.F, b.s, out=b.f)
         z, status = self.solver.solve_bounds(b.f, b.lo, b.hi)
-        u = b.X0_u
-        if self.prestabilised:
-            u -= self.gain @ b.X0
-        u += z[: self.nu]  # u(k) = u(k-1) + du(k)
-        nxt = b.other
-        np.dot(self.AB, b.X0, out=nxt.w_x)  # x(k+1|k) = A x(k|k) + B u(k)
-        nxt.w_u[:] = u
-        self.buf = nxt
-        return u, z, status
+        return self.finish(z), z, status
