@@ -3,10 +3,14 @@
 * :func:`check_flop_count`: the floating-point operations of building the condensed
   QP's linear term for a horizon ``p``;
 * :func:`check_budget`: the largest horizon whose predicted step time fits a budget,
-  from measured times and a power-law fit.
+  from measured times and a power-law fit;
+* :func:`check_timing_summary`: the median and the 95th percentile of measured times;
+* :func:`check_warm_start_choice`: a conceptual choice, what DAQP's warm start saves in
+  the chapter's benchmark (feedback on each option).
 
 Each check prints ``Correct: ...`` and returns True, or prints ``Not yet: ...`` and a
-``Hint: ...`` and returns False. None of them raises on a wrong answer.
+``Hint: ...`` and returns False. None of them raises on a wrong answer, and none prints
+the expected value. ``hint=2`` gives a more detailed hint than the default ``hint=1``.
 """
 
 from __future__ import annotations
@@ -17,9 +21,17 @@ from typing import Any
 
 import numpy as np
 
-from ._common import call_student, fail, succeed
+from ._common import array_or_none, call_student, fail, grade_choice, succeed, tiered_hint
 
-__all__ = ["check_budget", "check_flop_count", "largest_horizon", "linear_term_flops"]
+__all__ = [
+    "WARM_START_OPTIONS",
+    "check_budget",
+    "check_flop_count",
+    "check_timing_summary",
+    "check_warm_start_choice",
+    "largest_horizon",
+    "linear_term_flops",
+]
 
 
 def linear_term_flops(p: int, m: int, nx: int, nu: int, ny: int) -> int:
@@ -78,14 +90,18 @@ _FLOP_CASES = (  # (p, m, nx, nu, ny)
 )
 
 
-def check_flop_count(func: Callable[..., Any]) -> bool:
+def check_flop_count(func: Callable[..., Any], hint: int = 1) -> bool:
     """Check ``func(p, m, nx, nu, ny)``: flops of building the QP's linear term.
+
+    The count must be exact (an integer) on four sets of dimensions.
 
     Parameters
     ----------
     func : callable
         The student's function returning the number of floating-point operations of
         ``f = Fx x + Fu u(k-1) + Fr vec(R)``.
+    hint : int, optional
+        1 (default) for a short hint, 2 for a detailed one.
 
     Returns
     -------
@@ -104,19 +120,26 @@ def check_flop_count(func: Callable[..., Any]) -> bool:
             continue
         a = m * nu
         if value == expected // 2:
-            hint = ("each entry of a matrix-vector product is a multiplication AND an"
-                    " addition: count 2 flops per matrix entry")
+            hints = ("count the additions as well as the multiplications",
+                     "each entry of a matrix-vector product is a multiplication AND an"
+                     " addition: count 2 flops per matrix entry")
         elif value == 2 * a * (nx + nu):
-            hint = "the reference preview counts too: Fr has p ny columns"
+            hints = ("one of the three products is missing",
+                     "the reference preview counts too: Fr has p ny columns")
         elif value == 2 * p * nu * (nx + nu + p * ny):
-            hint = ("f has one row per free move, m nu rows (the control horizon m), not"
-                    " p nu")
+            hints = ("look at the number of rows of f",
+                     "f has one row per free move, m nu rows (the control horizon m), not"
+                     " p nu")
         elif value == 2 * a * (nx + nu + ny):
-            hint = "the preview holds p future references of ny outputs each: p ny columns"
+            hints = ("look at the number of columns of Fr",
+                     "the preview holds p future references of ny outputs each: p ny "
+                     "columns")
         else:
-            hint = ("f has m nu rows; its three matrices have nx, nu and p ny columns;"
-                    " a product with an (a, b) matrix costs about 2 a b flops")
-        return fail(f"the flop count {at} is {value}, expected {expected}", hint)
+            hints = ("count the rows and the columns of the three matrices",
+                     "f has m nu rows; its three matrices have nx, nu and p ny columns;"
+                     " a product with an (a, b) matrix costs 2 a b flops here")
+        side = "too high" if value > expected else "too low"
+        return fail(f"the flop count {at} is {side}", tiered_hint(hints, hint))
     return succeed(
         "building the linear term costs 2 m nu (nx + nu + p ny) flops: with m = p it grows"
         " with the square of the horizon"
@@ -166,7 +189,7 @@ def _budget_cases() -> list[tuple[str, list[float], list[float], float]]:
     return cases
 
 
-def check_budget(func: Callable[..., Any]) -> bool:
+def check_budget(func: Callable[..., Any], hint: int = 1) -> bool:
     """Check ``func(horizons, times, budget)``: the largest horizon that fits a budget.
 
     The expected method: a straight-line fit of ``log(time)`` against
@@ -178,6 +201,8 @@ def check_budget(func: Callable[..., Any]) -> bool:
     ----------
     func : callable
         The student's function.
+    hint : int, optional
+        1 (default) for a short hint, 2 for a detailed one.
 
     Returns
     -------
@@ -194,20 +219,163 @@ def check_budget(func: Callable[..., Any]) -> bool:
         expected = largest_horizon(hs, ts, budget)
         if value == expected:
             continue
-        b, loga = np.polyfit(np.log(hs), np.log(ts), 1)
-        predicted = math.exp(loga) * value**b if value > 0 else 0.0
         fits = [h for h, t in zip(hs, ts, strict=True) if t <= budget]
         if value == expected + 1:
-            hint = ("round down, not to the nearest integer: the horizon must fit the budget"
-                    " (math.floor)")
+            hints = ("the horizon must fit the budget: how do you round?",
+                     "round down, not to the nearest integer (math.floor)")
         elif fits and value == int(max(fits)) and value != expected:
-            hint = ("do not stop at the largest measured horizon that fits: fit the power"
-                    " law and extrapolate (or interpolate) to the budget")
+            hints = ("the answer need not be one of the measured horizons",
+                     "do not stop at the largest measured horizon that fits: fit the power"
+                     " law and extrapolate (or interpolate) to the budget")
         elif value > expected:
-            hint = (f"at p = {value} the fitted time is {predicted * 1e6:.0f} us, over the"
-                    " budget; solve a p^b = budget for p: p = (budget / a)^(1 / b)")
+            hints = (f"at p = {value} the fitted time is over the budget",
+                     "solve a p^b = budget for p, with a and b from the fit of log(time)"
+                     " against log(p)")
         else:
-            hint = ("fit log(time) = log(a) + b log(p) with np.polyfit(np.log(horizons),"
-                    " np.log(times), 1) (it returns b first), then p = (budget / a)^(1 / b)")
-        return fail(f"the largest horizon {at} is {value}, expected {expected}", hint)
+            hints = ("fit a straight line to log(time) against log(p)",
+                     "np.polyfit(np.log(horizons), np.log(times), 1) returns b first, then"
+                     " log(a); solve a p^b = budget for p")
+        side = "too large" if value > expected else "too small"
+        return fail(f"the largest horizon {at} is {side}", tiered_hint(hints, hint))
     return succeed("the power-law fit extrapolates the measured scaling to the budget")
+
+
+# ------------------------------------------------------------------ timing summary
+def _timing_cases() -> list[tuple[str, np.ndarray]]:
+    """(description, times in s) of the timing-summary check: skewed, like real timings."""
+    rng = np.random.default_rng(150)
+    base = 20e-6 * (1.0 + rng.lognormal(-2.0, 0.6, 400))
+    spiky = base.copy()
+    spiky[rng.choice(400, 12, replace=False)] *= rng.uniform(5.0, 50.0, 12)  # interruptions
+    return [("400 step times with a few interruptions", spiky),
+            ("401 step times without interruptions", np.r_[base, 21e-6]),
+            ("57 step times of a slow method", 3e-3 * (1.0 + rng.exponential(0.3, 57)))]
+
+
+def _between(x: float, data: np.ndarray, q: float) -> bool:
+    """True if ``x`` lies within one sorted sample of the ``q``-th percentile's position.
+
+    The interpolation rules of :func:`numpy.percentile` put the percentile at slightly
+    different positions ``q (n - 1) / 100 (+- 1)``; any of them passes.
+    """
+    s = np.sort(np.asarray(data, dtype=float))
+    k = q / 100 * (s.size - 1)
+    lo = s[max(int(math.floor(k)) - 1, 0)]
+    hi = s[min(int(math.ceil(k)) + 1, s.size - 1)]
+    return bool(lo * (1 - 1e-9) <= x <= hi * (1 + 1e-9))
+
+
+def check_timing_summary(func: Callable[..., Any], hint: int = 1) -> bool:
+    """Check ``func(times) -> (median, p95)``, the two numbers a timing is reported by.
+
+    Accepted for each of three sets of synthetic step times (skewed, one with a few
+    long interruptions): a median and a 95th percentile in s, each within one sorted
+    sample of its position (so every interpolation rule of :func:`numpy.percentile`
+    passes).
+
+    Parameters
+    ----------
+    func : callable
+        The student's function: an array of times in s in, two numbers in s out.
+    hint : int, optional
+        1 (default) for a short hint, 2 for a detailed one.
+
+    Returns
+    -------
+    bool
+        True if both numbers are right on every set.
+    """
+    general = tiered_hint((
+        "the median is the middle of the sorted times; the 95th percentile is the time "
+        "that 95 % of the steps stay below",
+        "numpy has a function for each: np.median(times) and np.percentile(times, q) with "
+        "q in percent"), hint)
+    for what, times in _timing_cases():
+        ok, got = call_student(func, times.copy(), what="your function")
+        if not ok:
+            return False
+        try:
+            med, p95 = got
+        except (TypeError, ValueError):
+            return fail(f"your function returned one {type(got).__name__} for {what}; "
+                        "expected two numbers, the median and the 95th percentile", general)
+        vals = [array_or_none(med), array_or_none(p95)]
+        if any(v is None or v.size != 1 or not np.all(np.isfinite(v)) for v in vals) or any(
+                isinstance(v, bool) for v in (med, p95)):
+            return fail(f"your result for {what} should be two finite numbers", general)
+        m, q = (float(v.reshape(())) for v in vals)
+        med_ok, q_ok = _between(m, times, 50), _between(q, times, 95)
+        if med_ok and q_ok:
+            continue
+        if _between(q, times, 50) and _between(m, times, 95):
+            return fail(f"for {what} the two numbers are swapped", "return (median, p95)")
+        if math.isclose(m, float(np.mean(times)), rel_tol=1e-9):
+            return fail(f"for {what} your median is the mean", tiered_hint((
+                "a few long interruptions pull the mean up; the median ignores them",
+                "use np.median, not np.mean"), hint))
+        if math.isclose(q, float(np.max(times)), rel_tol=1e-9):
+            return fail(f"for {what} your 95th percentile is the largest time", tiered_hint((
+                "the worst step is one outlier; the 95th percentile leaves out the top 5 %",
+                "use np.percentile(times, 95)"), hint))
+        if _between(q, times, 0.95):
+            return fail(f"for {what} your 95th percentile is near the smallest time",
+                        tiered_hint(("np.percentile takes q in percent, from 0 to 100",
+                                     "np.percentile(times, 95), not 0.95 (that is "
+                                     "np.quantile's scale)"), hint))
+        if _between(m / 1e6, times, 50) or _between(m * 1e-3, times, 50):
+            return fail(f"for {what} your numbers are not in s",
+                        "return them in the unit of the times given, s")
+        which = "median" if not med_ok else "95th percentile"
+        return fail(f"for {what} your {which} is not right", general)
+    return succeed("the median and the 95th percentile of all three sets of times.")
+
+
+# ------------------------------------------------------------------ choice
+#: The options of :func:`check_warm_start_choice`: what keeping DAQP's model between
+#: steps saves in the chapter's benchmark.
+WARM_START_OPTIONS: dict[str, str] = {
+    "a": "The active-set iterations: starting from the last step's active set, DAQP "
+         "needs almost none at most steps.",
+    "b": "The set-up: the kept model reuses its factorisation of the Hessian, so a step "
+         "only updates the linear term and the bounds and solves; the number of "
+         "iterations stays about the same, because each jump of the reference changes "
+         "which torque limits are active.",
+    "c": "Nothing measurable: DAQP is an interior-point method, and interior-point "
+         "methods gain little from a warm start.",
+    "d": "The condensing: the cold variant rebuilds the prediction matrices and the "
+         "Hessian from the model at every step.",
+}
+
+_WARM_START_FEEDBACK = {
+    "a": ("the measured mean number of iterations is about the same warm and cold; at "
+          "every jump of the reference the search starts from a wrong guess",
+          "compare the two iteration counts printed by the warm-start cell"),
+    "c": ("DAQP is a dual active-set method; the interior-point solver of this chapter is "
+          "Clarabel",
+          "reread the first paragraph of the warm-start section"),
+    "d": ("both variants use the same Hessian and constraint matrix, computed once when "
+          "the controller is built; the cold one only hands them to a new DAQP model",
+          "look at what a cold step does: a new daqp.Model, setup, solve"),
+}
+
+
+def check_warm_start_choice(answer: Any, hint: int = 1) -> bool:
+    """Check the choice among :data:`WARM_START_OPTIONS` (a letter).
+
+    Parameters
+    ----------
+    answer : str
+        ``"a"``, ``"b"``, ``"c"`` or ``"d"`` (case and spaces ignored).
+    hint : int, optional
+        1 (default) for a short hint, 2 for a detailed one.
+
+    Returns
+    -------
+    bool
+        True for the right letter.
+    """
+    return grade_choice(
+        answer, WARM_START_OPTIONS, "b", _WARM_START_FEEDBACK, hint=hint,
+        success="keeping the model saves the set-up and the factorisation; the iterations "
+                "are what a jump of the reference costs, warm or cold.",
+        first_hint="compare the times and the iteration counts of the warm and cold runs")
