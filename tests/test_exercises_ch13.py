@@ -126,7 +126,8 @@ def test_model_error_accepts_the_reference(robot, capsys):
 
 @pytest.mark.parametrize("wrong, words", [
     (lambda r, a, b: -ref_model_error(r, a, b), "wrong sign"),
-    (lambda r, a, b: gravity_torque(r, a) - gravity_torque(r, b), "leaves out the gravity stiffness"),
+    (lambda r, a, b: gravity_torque(r, a) - gravity_torque(r, b),
+     "leaves out the gravity stiffness"),
     (lambda r, a, b: gravity_stiffness(r, a) @ (b - a) - gravity_torque(r, b),
      "holding torque of theta0"),
     (lambda r, a, b: gravity_torque(r, a) + gravity_stiffness(r, b) @ (b - a)

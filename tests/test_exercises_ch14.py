@@ -12,8 +12,8 @@ from checks import assert_accepted, assert_rejected
 
 import deltalib as dl
 from deltalib.exercises.ch14_tracking import (
-    LAG_OPTIONS,
     _ERROR_CASES,
+    LAG_OPTIONS,
     _error_case,
     _speed_cases,
     check_cartesian_error,

@@ -249,7 +249,8 @@ def check_model_error(func: Callable[..., Any], robot: DeltaRobot | None = None,
         ok, got = call_student(func, robot, theta0.copy(), theta.copy(), what="your function")
         if not ok:
             return False
-        at = f"for theta0 = {np.array2string(np.degrees(theta0), precision=1)} deg and {_deg(theta)}"
+        at = (f"for theta0 = {np.array2string(np.degrees(theta0), precision=1)} deg and "
+              f"{_deg(theta)}")
         arr = _torque_shape(got, "the model error", at, general)
         if arr is None:
             return False
