@@ -542,3 +542,20 @@ def test_a_badly_scaled_reference_is_named_as_such_not_as_rate_limits():
         assert "rate limits" not in str(exc) and "badly scaled" in str(exc)
     fast = controller(du_max=None)
     np.testing.assert_allclose(fast.step(np.zeros(3), np.full(3, 1e6)), 2.5)
+
+
+def test_auto_condensing_gives_cvxpy_the_plain_form_while_it_is_well_conditioned():
+    """cvxpy solves the plain form about twice as fast; long horizons stay pre-stabilised."""
+    from deltalib.mpc.controller import PLAIN_CONDITION_LIMIT
+
+    short = controller(horizon=10, control_horizon=10, backend="cvxpy")
+    long = controller(horizon=60, control_horizon=60, backend="cvxpy")
+    fast = controller(horizon=10, control_horizon=10)
+    assert short.condensing == "plain" and fast.condensing == "prestabilised"
+    eig = np.linalg.eigvalsh(short.qp.H)
+    assert eig[-1] / eig[0] < PLAIN_CONDITION_LIMIT
+    assert long.condensing == "prestabilised"
+    y, r = np.array([5.0, 10.0, 0.0]), np.array([20.0, -10.0, 15.0])
+    for _ in range(5):
+        a, b = short.step(y, r), fast.step(y, r)
+        assert np.allclose(a, b, atol=1e-6)

@@ -102,7 +102,8 @@ from .linear_controller import unconstrained_controller
 from .solution import MPCSolution, MPCSolverError
 from .terminal_set import lqr_terminal_set
 
-__all__ = ["LinearMPC", "MPCSolution", "MPCSolverError", "prediction_matrices"]
+__all__ = ["PLAIN_CONDITION_LIMIT", "LinearMPC", "MPCSolution", "MPCSolverError",
+           "prediction_matrices"]
 
 _WHERE = "LinearMPC"
 
@@ -185,6 +186,10 @@ def _kalman_filter(model, input_noise, disturbance_noise, measurement_noise) -> 
         ) from exc
 
 
+#: The largest condition number of the plain condensed Hessian for which
+#: ``condensing="auto"`` gives the cvxpy backend the plain form (see :class:`LinearMPC`).
+PLAIN_CONDITION_LIMIT = 1e10
+
 def _check_hessian(qp: CondensedQP, plant_A: NDArray) -> None:
     eig = np.linalg.eigvalsh(qp.H)
     if eig[0] > 1e-14 * max(eig[-1], 1.0):
@@ -258,7 +263,8 @@ def _build_qp(ctrl: LinearMPC, condensing: str, terminal_margin) -> None:
     w = QPWeights(output=ctrl.output_weight, rate=ctrl.rate_weight,
                   input=ctrl.input_weight, u_target=ctrl.u_target - ctrl.u_nominal,
                   slack=ctrl.slack_weight if limits.soft else None)
-    if condensing == "auto":
+    auto = condensing == "auto"
+    if auto:
         condensing = "prestabilised" if (m == p and np.all(ctrl.rate_weight > 0)) else "plain"
     term = None
     if ctrl.terminal_cost == "dare":
@@ -267,11 +273,23 @@ def _build_qp(ctrl: LinearMPC, condensing: str, terminal_margin) -> None:
         except ValueError as exc:
             raise ValueError(f'LinearMPC: terminal_cost="dare": {exc}') from exc
     tset = _terminal_set(ctrl, term, limits, terminal_margin) if ctrl.terminal_constraint else None
-    try:
-        ctrl.qp = condense(ctrl.augmented, p, m, w, limits, terminal=term,
-                           condensing=condensing, terminal_set=tset)
-    except ValueError as exc:
-        raise ValueError(f'LinearMPC: condensing="{condensing}": {exc}') from exc
+
+    def build(form: str) -> CondensedQP:
+        try:
+            return condense(ctrl.augmented, p, m, w, limits, terminal=term, condensing=form,
+                            terminal_set=tset)
+        except ValueError as exc:
+            raise ValueError(f'LinearMPC: condensing="{form}": {exc}') from exc
+
+    ctrl.qp = build(condensing)
+    if auto and condensing == "prestabilised" and ctrl.backend == "cvxpy":
+        # cvxpy compiles the plain form to a sparser problem (its moves enter the rate
+        # and input limits directly), which Clarabel/OSQP solve about twice as fast;
+        # take it while its Hessian is well conditioned (short horizons)
+        plain = build("plain")
+        eig = np.linalg.eigvalsh(plain.H)
+        if eig[0] > 0 and eig[-1] / eig[0] < PLAIN_CONDITION_LIMIT:
+            ctrl.qp, condensing = plain, "plain"
     ctrl.condensing = condensing
     _check_hessian(ctrl.qp, ctrl.plant_discrete[0])
     ctrl.hessian, ctrl.nz = ctrl.qp.H, ctrl.qp.nz
@@ -445,7 +463,12 @@ class LinearMPC:
         stable ``A - B K`` and stays well conditioned at any horizon. Same optimum.
         ``"auto"``: pre-stabilised when every move is free (``control_horizon ==
         horizon``) and every rate weight is positive, plain otherwise (with ``m < p``
-        the held inputs are predicted open loop either way).
+        the held inputs are predicted open loop either way). With
+        ``backend="cvxpy"``, ``"auto"`` takes the plain form whenever its Hessian's
+        condition number is below
+        :data:`~deltalib.mpc.controller.PLAIN_CONDITION_LIMIT` (short horizons):
+        cvxpy compiles it to a sparser problem that its solvers solve about twice as
+        fast. The attribute ``condensing`` says which form was built.
 
     Attributes
     ----------
@@ -467,6 +490,8 @@ class LinearMPC:
         textbook form in the moves, whatever ``condensing`` is).
     qp : CondensedQP
         The QP both backends solve.
+    condensing : {"plain", "prestabilised"}
+        The form of ``qp`` that was built (``"auto"`` resolved).
     hessian : ndarray
         The QP Hessian ``H`` of ``0.5 z^T H z + f^T z`` over ``z = [V; epsilon]``
         (``V = dU`` with plain condensing).
