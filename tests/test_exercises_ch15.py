@@ -270,3 +270,20 @@ def test_warm_choice_junk_rejected(junk, capsys):
 
 def test_warm_options_are_four():
     assert sorted(WARM_START_OPTIONS) == ["a", "b", "c", "d"]
+
+
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+from hypothesis.extra.numpy import arrays  # noqa: E402
+
+from deltalib.exercises.ch15_realtime import _between  # noqa: E402
+
+
+@settings(max_examples=60, deadline=None)
+@given(data=arrays(float, st.integers(5, 300), elements=st.floats(1e-6, 1.0)),
+       q=st.sampled_from([5.0, 50.0, 90.0, 95.0, 99.0]),
+       method=st.sampled_from(["linear", "lower", "higher", "nearest", "midpoint",
+                               "median_unbiased", "normal_unbiased", "weibull", "hazen"]))
+def test_every_percentile_rule_is_accepted(data, q, method):
+    """Whatever interpolation rule a student's np.percentile uses, the check accepts it."""
+    assert _between(float(np.percentile(data, q, method=method)), data, q)
