@@ -315,7 +315,7 @@ def test_ik_count_each_wrong_option_has_its_feedback(letter, words, capsys):
     assert capsys.readouterr().out != second
 
 
-@pytest.mark.parametrize("value", ["", "e", None, 3, ["c"]])
+@pytest.mark.parametrize("value", [*JUNK, "", "e", ["c"]])
 def test_ik_count_junk_rejected(value, capsys):
     assert_rejected(check_ik_count_choice(value), capsys, "letters")
 
