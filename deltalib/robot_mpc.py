@@ -106,6 +106,9 @@ MPC_DEFAULTS: dict[str, Any] = {
 _REFERENCE_TORQUE = 10.0  # N m: the torque limit MPC_DEFAULTS are written for
 
 
+_F64 = np.dtype(np.float64)  # the steps' cheap type checks compare to it
+
+
 def mpc_defaults(torque_limit: float) -> dict[str, Any]:
     """:data:`MPC_DEFAULTS` scaled to a robot's torque limit.
 
@@ -787,6 +790,10 @@ class RobotMPC:
         return self._ltv.linearizations if self._ltv is not None else 1
 
     def _preview(self, r: ArrayLike) -> NDArray[np.float64]:
+        if type(r) is np.ndarray and r.dtype is _F64 and r.shape == (self.horizon, 3):
+            flat = r.reshape(-1)
+            if math.isfinite(flat.dot(flat)):  # a full preview, checked fast
+                return r
         try:
             arr = np.asarray(r, dtype=float)
         except (TypeError, ValueError) as exc:
@@ -831,7 +838,10 @@ class RobotMPC:
         """
         start = time.perf_counter()
         yv = _joint_vector(y, "y", "RobotMPC.step")
-        R = self._preview(r)
+        if self.kind != "ltv" and type(r) is np.ndarray and r.shape == (3,):
+            R = _joint_vector(r, "r", "RobotMPC.step")  # held: LinearMPC's fastest case
+        else:
+            R = self._preview(r)
         if self.kind == "ltv":
             u = self._ltv.step(yv, R)
             ff = np.zeros(3)

@@ -32,6 +32,9 @@ __all__ = [
 MAX_SAMPLES = 10_000_000
 
 
+_F64 = np.dtype(np.float64)
+
+
 def _short(value: Any, limit: int = 80) -> str:
     text = repr(value)
     return text if len(text) <= limit else text[: limit - 3] + "..."
@@ -209,6 +212,9 @@ def as_finite_array(value: Any, shape: tuple[int, ...], name: str,
     ValueError
         On a wrong shape or a NaN/inf.
     """
+    if (type(value) is np.ndarray and value.dtype is _F64 and value.shape == shape
+            and value.ndim == 1 and math.isfinite(value.dot(value))):
+        return value  # the common case, checked in a few hundred nanoseconds
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError) as exc:

@@ -352,6 +352,10 @@ def _checked_y(y: ArrayLike, ny: int) -> NDArray[np.float64]:
 
 def _preview(r: ArrayLike, p: int, ny: int) -> NDArray[np.float64]:
     """The reference rows r(k+1..k+p), shape (p, ny), checked (see reference_preview)."""
+    if type(r) is np.ndarray and r.dtype is _F64 and r.shape == (p, ny):
+        flat = r.reshape(-1)
+        if math.isfinite(flat.dot(flat)):  # the common case of a preview, checked fast
+            return r
     try:
         arr = np.asarray(r, dtype=float)
     except (TypeError, ValueError) as exc:
@@ -706,8 +710,10 @@ class LinearMPC:
         Returns
         -------
         ndarray, shape (p, ny)
+            A new array (changing it does not change ``r``).
         """
-        return _preview(r, self.horizon, self.ny)
+        R = _preview(r, self.horizon, self.ny)
+        return R.copy() if R is r else R
 
     def step(self, y: ArrayLike, r: ArrayLike) -> NDArray[np.float64]:
         """One control step: update the estimate with ``y``, solve the QP, return ``u``.
@@ -744,8 +750,10 @@ class LinearMPC:
                 buf.w_r[:] = r  # held over the horizon
                 buf.held = True
             else:
-                self._checked_y(y)  # report a bad y before a bad r, as the readable step
-                buf.R[:] = self.reference_preview(r)
+                wy = buf.w_y
+                if not math.isfinite(wy.dot(wy)):  # report a bad y before a bad r,
+                    self._checked_y(y)             # as the readable step does
+                buf.R[:] = _preview(r, self.horizon, self.ny)
                 buf.w_r[:] = buf.R[-1]
                 buf.held = False
             yr = buf.w_yr
@@ -758,7 +766,7 @@ class LinearMPC:
             self._solution = None
             return fast.finish(z) + self.u_nominal
         yd = self._checked_y(y) - self.y_nominal
-        R = self.reference_preview(r)
+        R = _preview(r, self.horizon, self.ny)
         rvec = (R - self.y_nominal).ravel()
         x_pred, u_prev = self._state
         x_hat = self.estimator.update(x_pred, yd)  # x(k|k), equation (eq-mpc-kalman)
