@@ -15,10 +15,12 @@ The cost (per output channel ``j`` and input channel ``l``) is
 
 .. math::
 
-    J = \\sum_{i=1}^{p} \\lVert W_y\\,(y(k+i|k) - r(k+i)) \\rVert^2
-      + \\sum_{i=0}^{m-1} \\lVert W_{\\Delta u}\\,\\Delta u(k+i|k) \\rVert^2
-      + \\sum_{i=0}^{p-1} \\lVert W_u\\,(u(k+i|k) - u_{target}) \\rVert^2
+    \\begin{aligned}
+    J = {}& \\sum_{i=1}^{p} \\lVert W_y\\,(y(k+i|k) - r(k+i)) \\rVert^2
+      \\\\ &+ \\sum_{i=0}^{m-1} \\lVert W_{\\Delta u}\\,\\Delta u(k+i|k) \\rVert^2
+      \\\\ &+ \\sum_{i=0}^{p-1} \\lVert W_u\\,(u(k+i|k) - u_{target}) \\rVert^2
       + \\rho_\\varepsilon (\\varepsilon^2 + \\varepsilon)
+    \\end{aligned}
 
 with hard limits on the inputs and the moves, soft output limits relaxed by one slack
 ``varepsilon >= 0`` (the Toolbox's ECR = 1), and offset-free tracking through the

@@ -695,9 +695,11 @@ def lqr_terminal_set(
 
     .. math::
 
-        \\xi(k+1) = A_\\xi \\xi(k) + B_\\xi \\Delta u(k), \\quad
-        A_\\xi = \\begin{bmatrix} A & B \\\\ 0 & I \\end{bmatrix}, \\quad
+        \\begin{aligned}
+        \\xi(k+1) &= A_\\xi \\xi(k) + B_\\xi \\Delta u(k), \\\\
+        A_\\xi &= \\begin{bmatrix} A & B \\\\ 0 & I \\end{bmatrix}, \\quad
         B_\\xi = \\begin{bmatrix} B \\\\ I \\end{bmatrix},
+        \\end{aligned}
 
     all in deviation from the steady state :math:`\\xi_s = [x_s; u_s]`. Under the LQR law
     :math:`\\Delta u = -K \\xi` (``K`` from :func:`control.dlqr` or :func:`control.dare`
@@ -706,8 +708,10 @@ def lqr_terminal_set(
 
     .. math::
 
-        \\Delta u = -K \\xi, \\qquad u(k) = (E - K)\\xi, \\qquad u(k-1) = E \\xi, \\qquad
-        y = C \\xi, \\qquad E = [0 \\; I],
+        \\begin{aligned}
+        \\Delta u &= -K \\xi, & u(k) &= (E - K)\\xi, \\\\
+        u(k-1) &= E \\xi, & y &= C \\xi, \\qquad E = [0 \\; I],
+        \\end{aligned}
 
     must stay within the limits. This function stacks these rows into :math:`H \\xi \\le
     h` (limits that are ``None`` or infinite give no row) and returns
