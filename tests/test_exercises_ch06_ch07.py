@@ -8,6 +8,8 @@ import re
 import numpy as np
 import pytest
 from checks import assert_accepted, assert_rejected
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from deltalib import DeltaRobot, jacobian, sample_workspace
 from deltalib.dynamics import (
@@ -465,3 +467,21 @@ def test_error_growth_junk_never_raises(junk, capsys):
     assert check_error_growth(junk) is False
     assert check_error_growth(lambda: junk) is False
     assert capsys.readouterr().out.count("Not yet:") == 2
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.floats(1e-3, 10.0), st.lists(st.floats(-5.0, 5.0), min_size=6, max_size=6))
+def test_rod_energy_reference_is_the_integral_and_never_above_the_lumped(mass, v):
+    """For any end velocities: the reference is the exact integral (Simpson's rule is
+    exact for the quadratic |v(s)|^2), and the lumped energy exceeds it by
+    m |v_a - v_b|^2 / 12 >= 0."""
+    from deltalib.exercises.ch06_dynamics import _rod_energy
+
+    v_a, v_b = np.array(v[:3]), np.array(v[3:])
+    mid = (v_a + v_b) / 2
+    simpson = mass / 2 * (v_a @ v_a + 4 * mid @ mid + v_b @ v_b) / 6
+    ref = _rod_energy(mass, v_a, v_b)
+    assert ref == pytest.approx(simpson, rel=1e-9, abs=1e-12)
+    lumped = mass / 4 * (v_a @ v_a + v_b @ v_b)
+    assert lumped - ref == pytest.approx(mass * (v_a - v_b) @ (v_a - v_b) / 12, abs=1e-9)
+    assert lumped >= ref - 1e-12
