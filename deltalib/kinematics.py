@@ -77,11 +77,17 @@ class UnreachableError(ValueError):
 
 
 def _as_points(x: ArrayLike, what: str) -> tuple[NDArray[np.float64], bool]:
-    """Validate an array of shape (3,) or (n, 3); return it as (n, 3) and a 'single' flag."""
+    """Validate an array of shape (3,) or (n, 3); return it as (n, 3) and a 'single' flag.
+
+    Not numbers raise TypeError, a wrong shape or a NaN/inf ValueError (the policy of
+    :mod:`deltalib.validation`).
+    """
+    if x is None:
+        raise TypeError(f"{what} must be numbers of shape (3,) or (n, 3), got None")
     try:
         arr = np.asarray(x, dtype=float)
     except (TypeError, ValueError) as exc:
-        raise ValueError(f"{what} must be numbers of shape (3,) or (n, 3), got {x!r}") from exc
+        raise TypeError(f"{what} must be numbers of shape (3,) or (n, 3), got {x!r}") from exc
     if arr.ndim == 1 and arr.shape[0] == 3:
         single = True
         arr = arr[None, :]
@@ -97,11 +103,17 @@ def _as_points(x: ArrayLike, what: str) -> tuple[NDArray[np.float64], bool]:
 
 def _as_point(x: ArrayLike, what: str, meaning: str = "one value per joint",
               ) -> NDArray[np.float64]:
-    """Validate one triple (shape (3,)), e.g. joint angles; raise a clear ValueError."""
+    """Validate one triple (shape (3,)), e.g. joint angles; raise a clear error.
+
+    Not numbers raise TypeError, a wrong shape or a NaN/inf ValueError (the policy of
+    :mod:`deltalib.validation`).
+    """
+    if x is None:
+        raise TypeError(f"{what} must be {meaning}: numbers of shape (3,), got None")
     try:
         arr = np.asarray(x, dtype=float)
     except (TypeError, ValueError) as exc:
-        raise ValueError(f"{what} must be {meaning}: numbers of shape (3,), got {x!r}") from exc
+        raise TypeError(f"{what} must be {meaning}: numbers of shape (3,), got {x!r}") from exc
     if arr.shape != (3,):
         raise ValueError(f"{what} must have shape (3,) ({meaning}), got shape {arr.shape}")
     # a finite sum means three finite numbers (an overflow falls through to np.isfinite);

@@ -17,6 +17,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .kinematics import ik, jacobian
 from .robot import DeltaRobot
+from .validation import as_finite_array, positive_float
 
 __all__ = [
     "CartesianPath",
@@ -161,17 +162,16 @@ def pick_and_place(
 
     Raises
     ------
+    TypeError
+        If a length, the time or a point is not numbers.
     ValueError
-        For non-positive lengths or time, or a vertical ``direction``.
+        For non-positive lengths or time, a NaN, or a vertical ``direction``.
     """
-    p0 = np.asarray(start, dtype=float)
-    if p0.shape != (3,) or not np.all(np.isfinite(p0)):
-        raise ValueError(f"start must be a finite point of shape (3,), got {start!r}")
-    for name, value in (("up", up), ("across", across), ("down", down),
-                        ("move_time", move_time)):
-        if not (np.isfinite(value) and value > 0):
-            raise ValueError(f"{name} must be positive, got {value!r}")
-    d = np.asarray(direction, dtype=float).copy()
+    p0 = as_finite_array(start, (3,), "start", "pick_and_place", "a point in m")
+    up, across, down = (positive_float(v, name, "pick_and_place", unit="m")
+                        for v, name in ((up, "up"), (across, "across"), (down, "down")))
+    move_time = positive_float(move_time, "move_time", "pick_and_place", unit="s")
+    d = as_finite_array(direction, (3,), "direction", "pick_and_place").copy()
     d[2] = 0.0
     if np.linalg.norm(d) < 1e-12:
         raise ValueError("direction must have a horizontal component")
@@ -215,12 +215,18 @@ def circle(center: ArrayLike, radius: float, period: float, *, turns: float = 1.
     -------
     CartesianPath
         The path; the platform starts at ``center + (radius, 0, 0)``.
+
+    Raises
+    ------
+    TypeError
+        If ``center``, ``radius``, ``period`` or ``turns`` is not numbers.
+    ValueError
+        If they are not finite and positive, or ``ramp`` is out of range.
     """
-    c = np.asarray(center, dtype=float)
-    if c.shape != (3,) or not np.all(np.isfinite(c)):
-        raise ValueError(f"center must be a finite point of shape (3,), got {center!r}")
-    if not (radius > 0 and period > 0 and turns > 0):
-        raise ValueError("radius, period and turns must be positive")
+    c = as_finite_array(center, (3,), "center", "circle", "a point in m")
+    radius = positive_float(radius, "radius", "circle", unit="m")
+    period = positive_float(period, "period", "circle", unit="s")
+    turns = positive_float(turns, "turns", "circle")
     ramp = period / 4 if ramp is None else float(ramp)
     if not 0 < ramp <= turns * period:
         raise ValueError("ramp must be positive and at most turns * period")

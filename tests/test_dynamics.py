@@ -256,7 +256,6 @@ def test_batches_agree_with_single_poses():
         (lambda r: gravity_torque(r, [0.1, np.nan, 0.2]), "finite"),
         (lambda r: coriolis(r, [0.1, 0.2, 0.3], [0.0, 0.0]), "shape"),
         (lambda r: forward_dynamics(r, [0.1, 0.2, 0.3], [0.0] * 3, [np.inf, 0, 0]), "finite"),
-        (lambda r: inverse_dynamics(r, [0.1, 0.2, 0.3], [0.0] * 3, "abc"), "numbers"),
         (lambda r: kinetic_energy(r, np.zeros((2, 3)), np.zeros(3)), "same shape"),
         (lambda r: potential_energy(r, np.zeros((3, 3, 3))), "shape"),
         (lambda r: nonlinear_plant("robot"), "unknown robot preset"),
@@ -264,6 +263,17 @@ def test_batches_agree_with_single_poses():
 )
 def test_bad_inputs_raise_value_error(call, match):
     with pytest.raises(ValueError, match=match):
+        call(DeltaRobot())
+
+
+@pytest.mark.parametrize("call", [
+    lambda r: inverse_dynamics(r, [0.1, 0.2, 0.3], [0.0] * 3, "abc"),
+    lambda r: gravity_torque(r, None),
+    lambda r: mass_matrix(r, [0.1, "x", 0.2]),
+])
+def test_not_numbers_raise_type_error(call):
+    """The library's policy (deltalib.validation): a wrong type is a TypeError."""
+    with pytest.raises(TypeError, match="numbers"):
         call(DeltaRobot())
 
 
@@ -411,8 +421,8 @@ def test_one_pose_errors_are_the_batched_errors(name, monkeypatch):
     assert _error(call) == outcome
     if outcome is None:
         np.testing.assert_array_equal(result, call())
-    else:
-        assert issubclass(outcome[0], ValueError)
+    else:  # not numbers are a TypeError (deltalib.validation's policy), the rest ValueError
+        assert issubclass(outcome[0], TypeError if name in ("text", "complex") else ValueError)
 
 
 def test_one_pose_path_steps_aside_near_a_parallel_singularity():

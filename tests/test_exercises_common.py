@@ -187,3 +187,4 @@ def test_miss_text_states_the_tolerance_but_not_the_answer():
     assert text.startswith("too high by about 0.2 %") and "0.1 %" in text
     assert "295" not in text
     assert miss_text(0.9, 1.0, atol=0.05, unit=" deg").startswith("too low by about 0.1 deg")
+    assert miss_text(1.1, 1.0, rtol=0.01).startswith("too high by about 10 %")

@@ -294,11 +294,18 @@ def test_fk_reports_forearms_that_cannot_meet():
         ([0.0, -0.4], "shape"),
         (np.zeros((2, 4)), "shape"),
         (np.zeros((2, 3, 1)), "shape"),
-        ("abc", "numbers"),
     ],
 )
 def test_bad_inputs_raise_value_error(func, bad, message):
     with pytest.raises(ValueError, match=message):
+        func(DeltaRobot(), bad)
+
+
+@pytest.mark.parametrize("func", [ik, fk, jacobian, dl.elbow_positions, dl.reachable])
+@pytest.mark.parametrize("bad", ["abc", [1.0, "x", 2.0], [[1.0, 2.0, 3.0], [1.0]], None])
+def test_not_numbers_raise_type_error(func, bad):
+    """The library's policy (deltalib.validation): a wrong type is a TypeError."""
+    with pytest.raises(TypeError, match="numbers"):
         func(DeltaRobot(), bad)
 
 

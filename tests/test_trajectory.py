@@ -93,8 +93,8 @@ def test_a_path_out_of_reach_says_when():
 
 
 @pytest.mark.parametrize("kwargs, message", [
-    ({"up": 0.0}, "up must be positive"),
-    ({"move_time": -1.0}, "move_time must be positive"),
+    ({"up": 0.0}, "up must be a positive number"),
+    ({"move_time": -1.0}, "move_time must be a positive number"),
     ({"direction": (0, 0, 1)}, "horizontal"),
 ])
 def test_bad_paths_are_rejected(kwargs, message):

@@ -363,8 +363,11 @@ def miss_text(got: float, expected: float, *, rtol: float = 0.0, atol: float = 0
     if atol > 0:
         allowed.append(f"{atol:.2g}{unit}")
     allows = " + ".join(allowed) if allowed else "no error"
+    def one_figure(x: float) -> str:  # 0.2, 10, 3e-05 (not 1e+01)
+        return f"{float(f'{x:.1g}'):g}"
+
     if float(expected) != 0 and rtol > 0:
-        size = f"{100 * abs(err) / abs(float(expected)):.1g} %"
+        size = f"{one_figure(100 * abs(err) / abs(float(expected)))} %"
     else:
-        size = f"{abs(err):.1g}{unit}"
+        size = f"{one_figure(abs(err))}{unit}"
     return f"{side} by about {size} (the check allows {allows})"
