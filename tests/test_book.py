@@ -9,7 +9,8 @@ from pathlib import Path
 
 import pytest
 import yaml
-from conftest import HTML, ROOT, SCREENSHOTS
+from conftest import BUILD, HTML, ROOT, SCREENSHOTS
+from prose_numbers import unglued_numbers
 
 BOOK = ROOT / "book"
 
@@ -71,6 +72,19 @@ def test_book_builds(book_build):
     assert book_build.returncode == 0, f"jupyter-book build failed:\n{out[-6000:]}"
     assert "build succeeded" in out
     assert not re.search(r"WARNING:|ERROR:|CRITICAL:", out), out[-6000:]
+
+
+@pytest.mark.parametrize("nb", notebooks(), ids=lambda p: p.name)
+def test_prose_numbers_from_computations_are_glued(built_html, nb: Path):
+    """A number of the text that a cell also prints is glued from that cell (issue 12)."""
+    executed = BUILD / "jupyter_execute" / "book" / nb.name
+    assert executed.exists(), f"the build did not execute {nb.name}"
+    found = unglued_numbers(json.loads(executed.read_text()))
+    assert not found, (
+        f"{nb.name}: numbers in the prose equal a printed output; glue them from the "
+        "cell that computes them (myst_nb.glue, {glue:text}), or, if they are the "
+        "paper's or constants, list them in tests/prose_numbers.py LITERAL:\n"
+        + "\n".join(f"  cell {i}: {t} in '...{a}...'" for i, t, a in found))
 
 
 def _pages() -> list[str]:
@@ -264,9 +278,7 @@ def _layout_problems(pg, width) -> list[str]:
         problems.append(f"raw TeX or MyST roles in the prose: {found['raw'][:5]}")
     if found["doubled"]:
         problems.append(f"references in doubled parentheses: {found['doubled'][:5]}")
-    # (the API page is left out for now: two docstring equations of deltalib.mpc,
-    # in terminal_set and the cost, still need breaking)
-    if width == DESKTOP and found["wideEq"] and not pg.url.endswith("/book/api.html"):
+    if width == DESKTOP and found["wideEq"]:
         problems.append(f"display equations wider than the column: {found['wideEq']}")
     if found["overflow"] > 0:
         problems.append(f"the page scrolls sideways by {found['overflow']} px at {width} px")
@@ -440,3 +452,66 @@ def test_png_size_and_dpi_reads_matplotlibs_header(tmp_path):
         assert found == pytest.approx(dpi, rel=1e-3)
     with pytest.raises(ValueError):
         png_size_and_dpi(b"GIF89a" + bytes(30))
+
+
+def _alnum(text: str) -> str:
+    return re.sub(r"[^0-9A-Za-z]", "", text)
+
+
+@pytest.mark.parametrize("page", ["book/05_velocity_kinematics.html",
+                                  "book/16_mpc_as_linear_controller.html"])
+def test_chapter_prints_as_a_readable_pdf(browser, book_server, page):
+    """Printed from the browser (Chromium's own PDF), a chapter keeps every character
+    of its code and outputs (lines wrap, none is cut), shows no "Show code cell source"
+    stub, and starts with its numbered title."""
+    import io
+
+    from pypdf import PdfReader
+
+    context, pg = _open(browser, book_server, page)
+    pg.wait_for_timeout(500)  # MathJax typesets
+    lines = pg.eval_on_selector_all(
+        "div.cell_input pre, div.cell_output pre",
+        "els => els.map(e => e.innerText.split('\\n')"
+        ".reduce((a, b) => b.length > a.length ? b : a, ''))")
+    title = pg.eval_on_selector("article h1", "e => e.innerText")
+    pg.emulate_media(media="print")
+    pdf = pg.pdf(format="A4", margin={"top": "15mm", "bottom": "15mm", "left": "12mm",
+                                       "right": "12mm"})
+    context.close()
+    reader = PdfReader(io.BytesIO(pdf))
+    pages = [p.extract_text() or "" for p in reader.pages]
+    text = _alnum("".join(pages))
+    assert "Showcodecellsource" not in text and "Hidecodecellsource" not in text
+    assert re.match(r"\d+\.", title.strip()), f"the title has no chapter number: {title!r}"
+    assert _alnum(title) in _alnum("".join(pages[:1])), "the first page lacks the title"
+    long_lines = [line for line in lines if len(line) > 60]
+    assert long_lines, "expected some long code or output lines on this page"
+    cut = [line for line in long_lines if _alnum(line[-20:]) and _alnum(line[-20:]) not in text]
+    assert not cut, f"{len(cut)} long lines lose their end in print, e.g. {cut[:3]}"
+
+
+def test_wide_figures_keep_readable_text_on_a_phone(browser, book_server):
+    """At 390 px a wide figure keeps 640 px (its text about 9 px high) and scrolls in its
+    own box, with the caption in the column; on a desktop it fits the column."""
+    page = "book/16_mpc_as_linear_controller.html"
+    for width in (PHONE, DESKTOP):
+        context = browser.new_context(viewport={"width": width, "height": 900})
+        pg = context.new_page()
+        pg.goto(f"{book_server}/{page}", wait_until="load")
+        found = pg.eval_on_selector_all("figure img.wide-figure", """els => els.map(img => {
+            const box = img.closest('a') || img.parentElement;
+            const cap = img.closest('figure').querySelector('figcaption');
+            return {img: img.clientWidth, box: box.clientWidth,
+                    overflow: getComputedStyle(box).overflowX,
+                    caption: cap ? cap.getBoundingClientRect().right : 0,
+                    column: img.closest('figure').getBoundingClientRect().right};
+        })""")
+        context.close()
+        assert found, "chapter 16's pole-path figure should be a wide figure"
+        for f in found:
+            if width == PHONE:
+                assert f["img"] == 640 and f["overflow"] == "auto" and f["box"] < 400, f
+                assert f["caption"] <= f["column"] + 1, f
+            else:
+                assert f["img"] <= f["box"] + 1, f

@@ -120,8 +120,16 @@ def png_size_and_dpi(data: bytes) -> tuple[int, int, float | None]:
     return width, height, None
 
 
+#: Wider figures (in CSS px) keep this width on a phone and scroll inside their box
+#: (book.css): shrunk to a 360 px column their text would be 4-6 px high.
+WIDE_FIGURE_PX = 640
+
+
 def _figure_sizes(app, doctree, docname):
-    """Show a high-dpi PNG at 100 CSS px per inch (its size at 100 dpi)."""
+    """Show a high-dpi PNG at 100 CSS px per inch (its size at 100 dpi).
+
+    A figure wider than :data:`WIDE_FIGURE_PX` also gets the class ``wide-figure``.
+    """
     for image in doctree.findall(nodes.image):
         uri = image.get("uri", "")
         if not uri.endswith(".png") or "width" in image or "scale" in image:
@@ -136,7 +144,10 @@ def _figure_sizes(app, doctree, docname):
         except (ValueError, struct.error):
             continue
         if dpi and dpi > CSS_PX_PER_INCH * 1.2:
-            image["width"] = f"{round(width * CSS_PX_PER_INCH / dpi)}px"
+            css_width = round(width * CSS_PX_PER_INCH / dpi)
+            image["width"] = f"{css_width}px"
+            if css_width > WIDE_FIGURE_PX:  # shrunk to a phone's column, its text is
+                image["classes"].append("wide-figure")  # unreadable: book.css scrolls it
 
 
 def _executed_notebook(app, pagename: str) -> str | None:
