@@ -16,7 +16,8 @@ from numpy.typing import ArrayLike, NDArray
 from .kinematics import UnreachableError, elbow_positions, fk, ik, platform_joints, sample_workspace
 from .robot import DeltaRobot
 
-__all__ = ["ARM_COLORS", "animate_robot", "animation_html", "draw_robot", "pose_explorer",
+__all__ = ["ARM_COLORS", "animate_robot", "animation_html", "draw_robot", "draw_robot_side",
+           "pose_explorer",
            "pose_message"]
 
 #: One colour per arm, used in every figure of the book.
@@ -121,6 +122,105 @@ def draw_robot(
     ax.set_box_aspect((2 * span, 2 * span, 0.15 * span - zlow))
     for axis in (ax.xaxis, ax.yaxis, ax.zaxis):
         axis.set_major_locator(MaxNLocator(4))
+    if title is not None:
+        ax.set_title(title)
+    return ax
+
+
+def draw_robot_side(
+    robot: DeltaRobot,
+    theta: ArrayLike,
+    direction: ArrayLike,
+    *,
+    ax: Axes | None = None,
+    labels: bool = True,
+    horizontal_label: str = "horizontal",
+    title: str | None = None,
+) -> Axes:
+    """Draw the robot as seen from the side, along a horizontal direction, in 2-D.
+
+    An orthographic view: each point is drawn at ``(e_h . x, z)`` with
+    ``e_h = e_z x d / |e_z x d|``, the horizontal axis of the picture, for the viewing
+    direction ``d`` (only its horizontal part counts). Unlike a 3-D axes turned to the
+    same view (:func:`draw_robot`), the picture is flat: tick labels sit on the frame
+    and both axes are to scale, which is what the edge-on views of a singular pose
+    need.
+
+    Parameters
+    ----------
+    robot : DeltaRobot
+        The robot.
+    theta : array_like, shape (3,)
+        Joint angles in rad (any pose that :func:`~deltalib.kinematics.fk` solves,
+        joint limits not checked).
+    direction : array_like, shape (3,)
+        The viewing direction; e.g. ``(1, 0, 0)`` looks along x and shows y
+        horizontally.
+    ax : matplotlib Axes, optional
+        A 2-D axes to draw on; a new figure is made if None.
+    labels : bool, default True
+        Label the axes (in mm) and the arms.
+    horizontal_label : str, default "horizontal"
+        The name of the horizontal axis (``"y"`` for a view along x), shown with "[mm]".
+    title : str, optional
+        Axes title.
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+
+    Raises
+    ------
+    ValueError
+        If ``direction`` is vertical (it has no horizontal part) or the pose has no
+        platform position.
+    """
+    d = np.asarray(direction, dtype=float).reshape(3).copy()
+    d[2] = 0.0
+    if not np.isfinite(d).all() or np.linalg.norm(d) < 1e-12:
+        raise ValueError(f"draw_robot_side: direction must have a horizontal part, got "
+                         f"{direction!r}")
+    e_h = np.cross([0.0, 0.0, 1.0], d / np.linalg.norm(d))
+    theta = np.asarray(theta, dtype=float)
+    pos = fk(robot, theta)
+    if ax is None:
+        _, ax = plt.subplots(figsize=(5, 5))
+    mm = 1e3
+
+    def view(points: NDArray) -> tuple[NDArray, NDArray]:
+        pts = np.atleast_2d(points) * mm
+        return pts @ e_h, pts[:, 2]
+
+    base = robot.base_joints
+    elbows = elbow_positions(robot, theta)
+    pj = platform_joints(robot, pos)
+    ax.plot(*view(_triangle(base)), color="0.3", lw=2.5)
+    for i in range(3):
+        c = ARM_COLORS[i]
+        ax.plot(*view(np.vstack([base[i], elbows[i]])), color=c, lw=4,
+                solid_capstyle="round")
+        ax.plot(*view(np.vstack([elbows[i], pj[i]])), color=c, lw=1.5)
+        ax.plot(*view(base[i]), "o", color="k", ms=4)
+        ax.plot(*view(elbows[i]), "o", color=c, ms=4.5)
+    if labels:  # arms whose joints coincide in this view share one label, "2, 3"
+        h_base = view(base)[0]
+        done: set[int] = set()
+        for i in range(3):
+            if i in done:
+                continue
+            same = [j for j in range(3) if abs(h_base[j] - h_base[i]) < 2.0]
+            done.update(same)
+            ax.annotate(", ".join(str(j + 1) for j in same), (h_base[i], 0.0),
+                        xytext=(0, 6), textcoords="offset points", ha="center",
+                        color=ARM_COLORS[i] if len(same) == 1 else "0.2", fontsize=10,
+                        fontweight="bold")
+    ax.plot(*view(_triangle(pj)), color="k", lw=2)
+    ax.plot(*view(pos), "x", color="crimson", ms=7, mew=2)
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(True, lw=0.5, alpha=0.5)
+    if labels:
+        ax.set_xlabel(f"{horizontal_label} [mm]")
+        ax.set_ylabel("z [mm]")
     if title is not None:
         ax.set_title(title)
     return ax

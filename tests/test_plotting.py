@@ -9,6 +9,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from deltalib import DeltaRobot
 from deltalib.kinematics import ik
@@ -124,3 +126,42 @@ def test_animation_html_shows_its_first_frame_without_a_script(robot):
     # the player waits for its elements instead of giving up after one try
     assert "setTimeout(start, 50)" in html and "}, 0);" not in html
     assert html.count("data:image/png;base64") == 4 + 1  # the frames and the still
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.floats(-0.6, 0.6), st.floats(-0.6, 0.6), st.floats(-0.6, 0.6),
+       st.floats(0.0, 2 * np.pi))
+def test_side_view_draws_each_point_at_its_projection(t1, t2, t3, azimuth):
+    """Every drawn point is (e_h . x, z) in mm, e_h the picture's horizontal axis."""
+    from deltalib.kinematics import elbow_positions, fk
+    from deltalib.plotting import draw_robot_side
+
+    robot = DeltaRobot()
+    theta = np.array([t1, t2, t3])
+    d = np.array([np.cos(azimuth), np.sin(azimuth), 0.7])  # the vertical part is ignored
+    fig, ax = plt.subplots()
+    draw_robot_side(robot, theta, d, ax=ax, horizontal_label="h")
+    e_h = np.array([-np.sin(azimuth), np.cos(azimuth), 0.0])
+    drawn = np.vstack([np.column_stack(line.get_data()) for line in ax.get_lines()])
+    for point in np.vstack([elbow_positions(robot, theta), fk(robot, theta)[None]]):
+        expected = 1e3 * np.array([point @ e_h, point[2]])
+        assert np.min(np.linalg.norm(drawn - expected, axis=1)) < 1e-6
+    assert ax.get_xlabel() == "h [mm]" and ax.get_ylabel() == "z [mm]"
+    plt.close(fig)
+
+
+def test_side_view_refuses_a_vertical_direction():
+    from deltalib.plotting import draw_robot_side
+
+    with pytest.raises(ValueError, match="horizontal part"):
+        draw_robot_side(DeltaRobot(), np.zeros(3), [0.0, 0.0, 1.0])
+
+
+def test_side_view_gives_coinciding_joints_one_label():
+    """Seen along x, the joints of arms 2 and 3 are one above the other: one label."""
+    from deltalib.plotting import draw_robot_side
+
+    fig, ax = plt.subplots()
+    draw_robot_side(DeltaRobot(), np.zeros(3), [1.0, 0.0, 0.0], ax=ax)
+    assert sorted(t.get_text() for t in ax.texts) == ["1", "2, 3"]
+    plt.close(fig)
