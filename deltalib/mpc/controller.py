@@ -383,6 +383,18 @@ def _preview(r: ArrayLike, p: int, ny: int) -> NDArray[np.float64]:
     return np.array(arr)
 
 
+def _solution_of(ctrl: LinearMPC, x_hat, u_prev, z, rvec, status, solver) -> MPCSolution:
+    """The plan (predicted outputs, planned inputs, cost) from the QP's solution."""
+    plan = ctrl.qp.plan(z, np.concatenate([x_hat, u_prev]), rvec)
+    p, m, nu, ny = ctrl.horizon, ctrl.control_horizon, ctrl.nu, ctrl.ny
+    return MPCSolution(
+        du=plan.du.reshape(m, nu), u=plan.u.reshape(p, nu) + ctrl.u_nominal,
+        y=plan.y.reshape(p, ny) + ctrl.y_nominal,
+        reference=(rvec + np.tile(ctrl.y_nominal, p)).reshape(p, ny), x_hat=x_hat,
+        slack=plan.slack, cost=plan.cost, solver=solver, status=str(status),
+    )
+
+
 class LinearMPC:
     """Linear MPC with the MATLAB MPC Toolbox's formulation (Bemporad et al., 2000).
 
@@ -644,20 +656,9 @@ class LinearMPC:
             buf, z, status = self._raw
             x_hat = buf.X0[: self.nx].copy()
             R = self._fast.reference(buf).ravel()
-            self._solution = self._make_solution(x_hat, buf.w_u.copy(), np.array(z),
-                                                 R - self._fast.r_nominal, status, "DAQP")
+            self._solution = _solution_of(self, x_hat, buf.w_u.copy(), np.array(z),
+                                          R - self._fast.r_nominal, status, "DAQP")
         return self._solution
-
-    def _make_solution(self, x_hat, u_prev, z, rvec, status, solver) -> MPCSolution:
-        """The plan (predicted outputs, planned inputs, cost) from the QP's solution."""
-        plan = self.qp.plan(z, np.concatenate([x_hat, u_prev]), rvec)
-        p, m, nu, ny = self.horizon, self.control_horizon, self.nu, self.ny
-        return MPCSolution(
-            du=plan.du.reshape(m, nu), u=plan.u.reshape(p, nu) + self.u_nominal,
-            y=plan.y.reshape(p, ny) + self.y_nominal,
-            reference=(rvec + np.tile(self.y_nominal, p)).reshape(p, ny), x_hat=x_hat,
-            slack=plan.slack, cost=plan.cost, solver=solver, status=str(status),
-        )
 
     def unconstrained_controller(self) -> ct.StateSpace:
         """This MPC as a linear controller, valid while no limit is active.
@@ -774,8 +775,8 @@ class LinearMPC:
         x_hat = self.estimator.update(x_pred, yd)  # x(k|k), equation (eq-mpc-kalman)
         z, status = self._solver.solve(np.concatenate([x_hat, u_prev, rvec, [1.0]]))
         self._raw = None
-        self._solution = sol = self._make_solution(x_hat, u_prev.copy(), z, rvec, status,
-                                                   self.cvxpy_solver)
+        self._solution = sol = _solution_of(self, x_hat, u_prev.copy(), z, rvec, status,
+                                            self.cvxpy_solver)
         u = sol.u[0] - self.u_nominal
         self._state = (self.estimator.predict(x_hat, u), u)  # x(k+1|k) = A x(k|k) + B u(k)
         return u + self.u_nominal
