@@ -91,6 +91,51 @@ def _vector_miss(got: np.ndarray, expected: np.ndarray, unit: str = " N m") -> s
 
 
 # ------------------------------------------------------------------ gravity compensation
+def _feedforward_loop(func: Callable[..., Any], robot: DeltaRobot,
+                      general: str) -> bool | float:
+    """The closed-loop part of :func:`check_gravity_feedforward`.
+
+    A 0.3 s run on the nonlinear robot, the MPC's share from RobotMPC and the total
+    torque from the student's ``func``. Returns False (after the message) or the
+    final error in deg.
+    """
+    inner = RobotMPC(robot, "gravity", dt=0.01, horizon=20)
+    errors: list[str] = []
+
+    class _Student:
+        dt, horizon, nu, ny = inner.dt, inner.horizon, 3, 3
+        u_min, u_max, du_max = inner.u_min, inner.u_max, inner.du_max
+
+        def reset(self) -> None:
+            inner.reset()
+
+        def step(self, y: np.ndarray, r: np.ndarray) -> np.ndarray:
+            v = inner.step(y, r) - inner.last_feedforward
+            ok, tau = call_student(func, robot, np.array(y), v, what="your torque function")
+            arr = array_or_none(tau) if ok else None
+            if arr is None or arr.shape != (3,) or not np.all(np.isfinite(arr)):
+                errors.append(f"at t = {inner.time - inner.dt:.2f} s it returned "
+                              f"{tau!r:.60}")
+                return np.clip(gravity_torque(robot, y) + v, self.u_min, self.u_max)
+            return np.clip(arr, self.u_min, self.u_max)
+
+    target = inner.theta0 + np.radians(2.0)
+    try:
+        res = simulate(nonlinear_plant(robot), _Student(), target, 0.3,
+                       x0=np.r_[inner.theta0, np.zeros(3)], rtol=1e-6, atol=1e-9)
+    except Exception as exc:  # noqa: BLE001 - any failure becomes feedback
+        return fail(f"the closed loop with your function failed: {type(exc).__name__}: {exc}",
+                    "make sure it returns three finite torques for any pose")
+    if errors:
+        return fail("in the closed loop your function " + errors[0],
+                    "it must return three finite torques in N m for every measured pose")
+    err = float(np.degrees(np.abs(res.y[-1] - target)).max())
+    if err > 0.01:
+        return fail(f"in the closed loop the joints end {err:.3g} deg from a 2-degree step "
+                    "after 0.3 s (the check allows 0.01 deg)", general)
+    return err
+
+
 def check_gravity_feedforward(func: Callable[[DeltaRobot, np.ndarray, np.ndarray], Any],
                               robot: DeltaRobot | None = None, hint: int = 1) -> bool:
     """Check a gravity-compensated torque ``func(robot, y, u_mpc) -> Gamma(y) + u_mpc``.
@@ -159,41 +204,9 @@ def check_gravity_feedforward(func: Callable[[DeltaRobot, np.ndarray, np.ndarray
                 return fail(f"the torque {at} {what}", tiered_hint(hints, hint))
         return fail(f"the torque {at} is not right: {_vector_miss(arr, expected)}", general)
 
-    # a short closed loop: the MPC's share from RobotMPC, the total from the student
-    inner = RobotMPC(robot, "gravity", dt=0.01, horizon=20)
-    errors: list[str] = []
-
-    class _Student:
-        dt, horizon, nu, ny = inner.dt, inner.horizon, 3, 3
-        u_min, u_max, du_max = inner.u_min, inner.u_max, inner.du_max
-
-        def reset(self) -> None:
-            inner.reset()
-
-        def step(self, y: np.ndarray, r: np.ndarray) -> np.ndarray:
-            v = inner.step(y, r) - inner.last_feedforward
-            ok, tau = call_student(func, robot, np.array(y), v, what="your torque function")
-            arr = array_or_none(tau) if ok else None
-            if arr is None or arr.shape != (3,) or not np.all(np.isfinite(arr)):
-                errors.append(f"at t = {inner.time - inner.dt:.2f} s it returned "
-                              f"{tau!r:.60}")
-                return np.clip(gravity_torque(robot, y) + v, self.u_min, self.u_max)
-            return np.clip(arr, self.u_min, self.u_max)
-
-    target = inner.theta0 + np.radians(2.0)
-    try:
-        res = simulate(nonlinear_plant(robot), _Student(), target, 0.3,
-                       x0=np.r_[inner.theta0, np.zeros(3)], rtol=1e-6, atol=1e-9)
-    except Exception as exc:  # noqa: BLE001 - any failure becomes feedback
-        return fail(f"the closed loop with your function failed: {type(exc).__name__}: {exc}",
-                    "make sure it returns three finite torques for any pose")
-    if errors:
-        return fail("in the closed loop your function " + errors[0],
-                    "it must return three finite torques in N m for every measured pose")
-    err = float(np.degrees(np.abs(res.y[-1] - target)).max())
-    if err > 0.01:
-        return fail(f"in the closed loop the joints end {err:.3g} deg from a 2-degree step "
-                    "after 0.3 s (the check allows 0.01 deg)", general)
+    err = _feedforward_loop(func, robot, general)
+    if err is False:
+        return False
     return succeed("your torques compensate gravity at every pose tested, and in closed loop "
                    f"the robot reaches a 2-degree step to {err:.1e} deg in 0.3 s.")
 
