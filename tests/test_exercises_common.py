@@ -4,7 +4,10 @@ from __future__ import annotations
 
 import importlib
 import inspect
+import json
 import pkgutil
+import re
+from pathlib import Path
 
 import pytest
 from hypothesis import given, settings
@@ -188,3 +191,65 @@ def test_miss_text_states_the_tolerance_but_not_the_answer():
     assert "295" not in text
     assert miss_text(0.9, 1.0, atol=0.05, unit=" deg").startswith("too low by about 0.1 deg")
     assert miss_text(1.1, 1.0, rtol=0.01).startswith("too high by about 10 %")
+
+
+# ------------------------------------------------------------------ the chapters' exercises
+BOOK = Path(__file__).resolve().parents[1] / "book"
+CHAPTERS = sorted(BOOK.glob("[0-9][0-9]_*.ipynb"))
+LEVEL = re.compile(r"^\*(Recall|Apply|Analyse), about \d+ minutes\.\*", re.MULTILINE)
+EXERCISE = re.compile(r"^:{3,}\{exercise\}[^\n]*\n((?::[\w-]+:[^\n]*\n)*)\s*(.*)$",
+                      re.MULTILINE)
+
+
+def _chapter(path):
+    nb = json.loads(path.read_text())
+    md = "\n".join("".join(c["source"]) for c in nb["cells"] if c["cell_type"] == "markdown")
+    code = "\n".join("".join(c["source"]) for c in nb["cells"] if c["cell_type"] == "code")
+    return md, code
+
+
+@pytest.mark.parametrize("path", CHAPTERS, ids=lambda p: p.name)
+def test_every_chapter_has_four_graded_exercises_one_conceptual(path):
+    """Issue 12: at least four exercises, each with its level and time and graded by a
+    check of deltalib.exercises, and at least one conceptual (a choice with feedback on
+    each wrong option)."""
+    md, code = _chapter(path)
+    exercises = EXERCISE.findall(md)
+    assert len(exercises) >= 4, f"{path.name}: {len(exercises)} exercises"
+    for _options, first_line in exercises:
+        assert LEVEL.match(first_line), (
+            f"{path.name}: an exercise starts with {first_line[:60]!r}, not with its "
+            "level and time, e.g. '*Apply, about 10 minutes.*'")
+    checks = set(re.findall(r"\b(check_\w+)\(", code))
+    assert len(checks) >= 4, f"{path.name} calls only {sorted(checks)}"
+    for name in checks:
+        assert hasattr(ex, name), f"{path.name} calls {name}, not in deltalib.exercises"
+    conceptual = [n for n in checks if re.search(r"grade_choice|choice_letter",
+                                                 inspect.getsource(getattr(ex, n)))]
+    assert conceptual, f"{path.name} has no conceptual (multiple-choice) exercise"
+
+
+@pytest.mark.parametrize("chapter, name, check", CHECKS, ids=[f"{c}.{n}" for c, n, _ in CHECKS])
+def test_every_check_offers_a_second_tier_hint(chapter, name, check):
+    """Tiered hints: every check takes hint= (1 says what differs, 2 says more)."""
+    param = inspect.signature(check).parameters.get("hint")
+    assert param is not None and param.default == 1, f"{name} needs hint: int = 1"
+
+
+@pytest.mark.parametrize("path", CHAPTERS, ids=lambda p: p.name)
+def test_check_cells_print_only_the_message(path):
+    """A check call that ends a cell ends with ';', so no bare True/False shows under it."""
+    nb = json.loads(path.read_text())
+    for i, cell in enumerate(nb["cells"]):
+        if cell["cell_type"] != "code":
+            continue
+        lines = [ln for ln in "".join(cell["source"]).rstrip().splitlines() if ln.strip()]
+        if not lines:
+            continue
+        last = lines[-1].strip()
+        if last.endswith(";"):
+            continue
+        if re.match(r"check_\w+\(", last) or last == ")" and any(
+                re.match(r"check_\w+\(", ln.strip()) for ln in lines[-6:]):
+            pytest.fail(f"{path.name} cell {i}: the check call should end with ';' "
+                        f"({last[:60]!r})")
