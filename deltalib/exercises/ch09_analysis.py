@@ -96,8 +96,8 @@ def check_discrete_poles(func: Any, hint: int = 1) -> bool:
     """
     hints = ("a zero-order hold maps each continuous pole p to an exact function of p and "
              "dt; sample the model first, then take its poles",
-             "python-control samples a model with ct.c2d(sys, dt) (zero-order hold by "
-             "default); ct.poles of the result are the discrete poles")
+             "python-control has a function that samples a continuous model with a "
+             "zero-order hold; the poles of the model it returns are the discrete poles")
     if not callable(func):
         return _not_a_function(func, "my_discrete_poles", "my_discrete_poles(sys, dt)")
     cases = (("the paper's model", _paper.paper_model(), 0.01),
@@ -177,8 +177,9 @@ def check_dlqr_gain(func: Any, hint: int = 1) -> bool:
     """
     hints = ("the gain must be designed for the sampled model, with the sign convention "
              "u = -K x",
-             "sample with ct.c2d(sys, dt), then ct.dlqr(sys_d, Q, R) returns (K, S, E): "
-             "keep K as it is, the minus sign belongs to the feedback law")
+             "sample the model with a zero-order hold first, then use python-control's "
+             "discrete-time LQR function and keep its gain as it is: the minus sign belongs "
+             "to the feedback law")
     if not callable(func):
         return _not_a_function(func, "my_dlqr_gain", "my_dlqr_gain(sys, dt, Q, R)")
     for name, sys, dt, q, r in _lqr_cases():
@@ -263,8 +264,8 @@ def check_rise_time(func: Any, hint: int = 1) -> bool:
     """
     hints = ("measure between two crossings, both defined from the first and the final "
              "value of the response (not from its largest value), for steps up and down",
-             "find the first sample where (y - y[0]) / (y[-1] - y[0]) reaches 0.1 and the "
-             "first where it reaches 0.9; the rise time is the difference of their times")
+             "normalise the response by the step it makes, so that it goes from 0 to 1 "
+             "whether it rises or falls, then look for two first crossings")
     if not callable(func):
         return _not_a_function(func, "my_rise_time", "my_rise_time(t, y)")
     for name, t, y in _responses():
