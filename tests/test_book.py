@@ -515,3 +515,48 @@ def test_wide_figures_keep_readable_text_on_a_phone(browser, book_server):
                 assert f["caption"] <= f["column"] + 1, f
             else:
                 assert f["img"] <= f["box"] + 1, f
+
+
+def _code_column() -> int:
+    """The notebooks' line length, from ``book/ruff.toml``: the characters of code the
+    desktop code column shows (78 at 1280 px: 684 px at 8.43 px per character)."""
+    import tomllib
+
+    return tomllib.loads((BOOK / "ruff.toml").read_text())["line-length"]
+
+
+def test_notebook_code_fits_the_code_column():
+    """No code block scrolls sideways on a desktop: every line of every code cell, and
+    of every ```python block in a markdown cell (the solutions), fits the column."""
+    width = _code_column()
+    assert width == 78
+    fence = re.compile(r"^([ \t]*)```(?:python|py|ipython3?)[ \t]*\n(.*?)^\1```", re.M | re.S)
+    too_long = []
+    for nb in notebooks():
+        for index, cell in enumerate(json.loads(nb.read_text())["cells"]):
+            source = "".join(cell["source"])
+            if cell["cell_type"] == "code":
+                blocks = [source]
+            elif cell["cell_type"] == "markdown":
+                blocks = [m.group(2) for m in fence.finditer(source)]
+            else:
+                continue
+            too_long += [f"{nb.name} cell {index} ({cell['cell_type']}), {len(line)} chars: "
+                         f"{line.strip()[:60]}"
+                         for block in blocks for line in block.splitlines() if len(line) > width]
+    assert not too_long, (f"{len(too_long)} notebook code lines are wider than {width} "
+                          "characters:\n" + "\n".join(too_long[:40]))
+
+
+def test_notebook_code_is_ruff_formatted():
+    """The notebooks' code cells are as ``ruff format`` leaves them at the book's line
+    length (book/ruff.toml extends the project's settings); the check does not write."""
+    import subprocess
+    import sys
+
+    ruff = Path(sys.executable).with_name("ruff")
+    if not ruff.exists():
+        pytest.skip(f"ruff is not installed beside {sys.executable}")
+    result = subprocess.run([str(ruff), "format", "--check", "book/"], cwd=ROOT,
+                            capture_output=True, text=True)
+    assert result.returncode == 0, f"ruff format --check book/:\n{result.stdout[-3000:]}"
