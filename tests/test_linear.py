@@ -149,12 +149,18 @@ def test_payload_needs_more_holding_torque():
         (lambda r: operating_point(r, p=[0.0, 0.0, 0.1]), "below the base"),
         (lambda r: linearize(r, [0.1, 0.2]), "shape"),
         (lambda r: linearize(r, [0.1, np.nan, 0.2]), "finite"),
-        (lambda r: holding_torque(r, "x"), "joint angles"),
     ],
 )
 def test_bad_inputs(call, match):
     with pytest.raises(ValueError, match=match):
         call(DeltaRobot())
+
+
+def test_not_numbers_raise_type_error():
+    """The library's policy (deltalib.validation): a wrong type is a TypeError."""
+    with pytest.raises(TypeError, match="joint angles"):
+        holding_torque(DeltaRobot(), "x")
+
 
 
 def test_degrees_by_mistake_are_refused_with_a_hint():
