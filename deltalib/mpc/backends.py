@@ -1,7 +1,8 @@
 """The two ways to solve the MPC's QP, behind one small interface.
 
 Both take a :class:`~deltalib.mpc.formulation.CondensedQP` and, at each step, the point
-``s = [x(k|k); u(k-1); vec(R); 1]`` (deviations from the nominal point), and return the
+``s = [x(k|k); u(k-1); Y_r; 1]`` (deviations from the nominal point; ``Y_r`` the stacked
+reference), and return the
 solution ``z`` with the solver's status:
 
 * :class:`CvxpyBackend`: the QP written readably with cvxpy Parameters (DPP: compiled
@@ -145,7 +146,7 @@ class DAQPBackend:
         return z, f"exit flag {flag}" if status is None else status
 
     def solve(self, s: NDArray) -> tuple[NDArray, str]:
-        """Solve at ``s = [X0; vec(R); 1]`` (the readable path)."""
+        """Solve at ``s = [X0; Y_r; 1]`` (the readable path)."""
         lo_rows, hi_rows = self.qp.bounds(s)
         lo = np.concatenate([self.qp.z_lower, lo_rows])
         hi = np.concatenate([self.qp.z_upper, hi_rows])
@@ -246,7 +247,7 @@ def cvxpy_problem(qp: CondensedQP, limits: Any) -> CvxpyProblem:
         if hi.size:
             constraints.append(y[hi] <= y_hi[hi] + eps)
         cost += w.slack * (cp.square(eps) + eps)
-    if qp.terminal is not None:  # |L (xi(k+p) - xi_s)|^2, xi_s from r(k+p) and d
+    if qp.terminal is not None:  # |factor (xi(k+p) - xi_s)|^2, xi_s from r(k+p) and d
         t = qp.terminal
         nd = t.target_d.shape[1]
         x_end = pr.X_x @ X0 + pr.X_z @ z  # [x(k+p); u(k+p-1)]
@@ -289,7 +290,7 @@ class CvxpyBackend:
         """Nothing to forget (each solve starts from the Parameters)."""
 
     def solve(self, s: NDArray) -> tuple[NDArray, str]:
-        """Solve at ``s = [x(k|k); u(k-1); vec(R); 1]``."""
+        """Solve at ``s = [x(k|k); u(k-1); Y_r; 1]``."""
         d = self.data
         nx = d.x_hat.shape[0]
         nu = d.u_prev.shape[0]

@@ -16,7 +16,7 @@ The cost (per output channel ``j`` and input channel ``l``) is
 .. math::
 
     \\begin{aligned}
-    J = {}& \\sum_{i=1}^{p} \\lVert W_y\\,(y(k+i|k) - r(k+i)) \\rVert^2
+    \\mathcal{J} = {}& \\sum_{i=1}^{p} \\lVert W_y\\,(y(k+i|k) - r(k+i)) \\rVert^2
       \\\\ &+ \\sum_{i=0}^{m-1} \\lVert W_{\\Delta u}\\,\\Delta u(k+i|k) \\rVert^2
       \\\\ &+ \\sum_{i=0}^{p-1} \\lVert W_u\\,(u(k+i|k) - u_{target}) \\rVert^2
       + \\rho_\\varepsilon (\\varepsilon^2 + \\varepsilon)
@@ -37,9 +37,10 @@ the filter corrects the plant states too. The covariances are identity matrices 
 the model's own units (deg and N m for the paper's model), as the Toolbox's are in
 its scaled units with unit scale factors; for outputs in rad, 1 rad^2 is a very
 noisy sensor and makes the filter slow, so give e.g. ``measurement_variance=1e-4``.
-``control.dlqe`` returns the predictor gain ``L`` and covariance ``P``; the filter
-gain is ``M = P C^T (C P C^T + R)^{-1}`` (computed here, as the Toolbox uses the
-filtered estimate ``x(k|k)``).
+``control.dlqe`` returns the predictor gain ``K_pr`` (which it calls ``L``) and the
+prior covariance ``Sigma^-`` (its ``P``); the update gain is
+``K_f = Sigma^- C^T (C Sigma^- C^T + Sigma_v)^{-1}`` (computed here, as the Toolbox uses
+the filtered estimate ``x(k|k)``).
 
 *Which disturbance model.* With ``"output"`` the filter explains a model error as
 an output offset, so a disturbance that enters at the inputs is rejected only as
@@ -49,9 +50,10 @@ slowly for the paper's model (undamped modes near ``z = 1``). ``"input"``
 disturbance both give the same response.
 
 *Terminal cost.* With ``xi = [x; u(k-1)]`` and input ``du``, the stage cost is
-``xi^T Q xi + du^T R du`` with ``Q = diag(C^T W_y^2 C, W_u^2)``, ``R = W_du^2``;
-``P = dare(A_xi, B_xi, Q, R)``. The MPC cost already counts the stage at ``p``,
-so the terminal weight is ``P - Q`` on ``xi(k+p) - xi_s``, where ``xi_s`` is the
+``xi^T Q_xi xi + du^T Q_du du`` with ``Q_xi = diag(C^T W_y^2 C, W_u^2)`` and
+``Q_du = W_du^2``; ``Q_f = dare(A_xi, B_xi, Q_xi, Q_du)`` (python-control's ``Q``, ``R``
+arguments). The MPC cost already counts the stage at ``p``, so the weight added on
+``xi(k+p) - xi_s`` is ``Q_f - Q_xi``, where ``xi_s`` is the
 steady state that holds the outputs at the last reference row given the current
 disturbance estimate. It needs positive rate weights.
 
@@ -499,10 +501,11 @@ class LinearMPC:
     estimator : KalmanFilter
         The steady-state Kalman filter on the augmented model.
     kalman_gain : ndarray
-        The measurement-update gain ``M``: ``x(k|k) = x(k|k-1) + M (y - C x(k|k-1))``
+        The Kalman update gain ``K_f``: ``x(k|k) = x(k|k-1) + K_f (y - C x(k|k-1))``
         (``estimator.gain``).
     predictor_gain : ndarray
-        ``control.dlqe``'s gain ``L = A M`` (``estimator.predictor_gain``).
+        The predictor gain ``K_pr = A K_f``, the gain ``control.dlqe`` returns (and
+        calls ``L``) (``estimator.predictor_gain``).
     prediction : PredictionMatrices
         The condensed matrices of :func:`prediction_matrices` for ``A, B, C`` (the
         textbook form in the moves, whatever ``condensing`` is).

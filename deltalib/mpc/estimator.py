@@ -4,19 +4,20 @@ The model is the discrete linear system
 
 .. math::
 
-    x(k+1) = A x(k) + B u(k) + G w(k), \\qquad y(k) = C x(k) + v(k),
+    x(k+1) = A x(k) + B u(k) + B_w w(k), \\qquad y(k) = C x(k) + v(k),
 
-with white noises ``w ~ N(0, Q)`` (in the coordinates of ``G``) and ``v ~ N(0, R)``.
-The steady-state prior covariance ``P`` of the estimate ``x(k|k-1)`` solves the filter
-Riccati equation (the dual of the LQR's), computed with :func:`control.dare` on
-``(A^T, C^T, G Q G^T, R)``. From it
+with white noises ``w ~ N(0, Sigma_w)`` (in the coordinates of ``B_w``) and
+``v ~ N(0, Sigma_v)``. The steady-state prior covariance ``Sigma^-`` of the estimate
+``x(k|k-1)`` solves the filter Riccati equation (the dual of the LQR's), computed with
+:func:`control.dare` on ``(A^T, C^T, B_w Sigma_w B_w^T, Sigma_v)``. From it
 
-* the measurement-update gain ``M = P C^T (C P C^T + R)^{-1}``:
-  ``x(k|k) = x(k|k-1) + M (y(k) - C x(k|k-1))``;
-* the predictor gain ``L = A M`` (``control.dlqe``'s ``L``):
-  ``x(k+1|k) = A x(k|k-1) + B u(k) + L (y(k) - C x(k|k-1))``.
+* the measurement-update gain ``K_f = Sigma^- C^T (C Sigma^- C^T + Sigma_v)^{-1}``:
+  ``x(k|k) = x(k|k-1) + K_f (y(k) - C x(k|k-1))``;
+* the predictor gain ``K_pr = A K_f`` (the gain that ``control.dlqe`` returns and
+  calls ``L``):
+  ``x(k+1|k) = A x(k|k-1) + B u(k) + K_pr (y(k) - C x(k|k-1))``.
 
-The error ``x(k) - x(k|k-1)`` decays with the eigenvalues of ``A - L C``, the
+The error ``x(k) - x(k|k-1)`` decays with the eigenvalues of ``A - K_pr C``, the
 estimator's poles. The design needs ``(A, C)`` detectable: every eigenvalue that the
 outputs cannot see (the PBH rank test, :func:`pbh_unobservable_modes`) must lie
 inside the unit circle.
@@ -24,7 +25,7 @@ inside the unit circle.
 When the model changes from step to step (the LTV controller of chapter 13), the
 filter has no steady state; :func:`covariance_update` and :func:`covariance_predict`
 are the two steps of the covariance recursion it then runs, from which the
-steady-state ``P`` above is the fixed point.
+steady-state ``Sigma^-`` above is the fixed point.
 """
 
 from __future__ import annotations
@@ -161,26 +162,27 @@ def covariance_update(P: ArrayLike, C: ArrayLike, R: ArrayLike
                       ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """The measurement update of a Kalman filter's covariance, and its gain.
 
-    ``M = P C^T (C P C^T + R)^{-1}`` and the posterior covariance in Joseph's form,
-    ``(I - M C) P (I - M C)^T + M R M^T``, which equals ``(I - M C) P`` in exact
-    arithmetic but stays symmetric and positive semidefinite in floating point
-    (written here because neither python-control nor scipy offers one filter step).
+    ``K_f = Sigma^- C^T (C Sigma^- C^T + Sigma_v)^{-1}`` and the posterior covariance
+    in Joseph's form, ``Sigma = (I - K_f C) Sigma^- (I - K_f C)^T + K_f Sigma_v K_f^T``,
+    which equals ``(I - K_f C) Sigma^-`` in exact arithmetic but stays symmetric and
+    positive semidefinite in floating point (written here because neither
+    python-control nor scipy offers one filter step).
 
     Parameters
     ----------
     P : array_like, shape (n, n)
-        The prior covariance of ``x(k) - x(k|k-1)``.
+        ``Sigma^-``, the prior covariance of ``x(k) - x(k|k-1)``.
     C : array_like, shape (ny, n)
         The output matrix at this step.
     R : array_like, shape (ny, ny)
-        The measurement-noise covariance (positive definite).
+        ``Sigma_v``, the measurement-noise covariance (positive definite).
 
     Returns
     -------
-    P_post : ndarray, shape (n, n)
-        The covariance of ``x(k) - x(k|k)``.
-    M : ndarray, shape (n, ny)
-        The measurement-update gain: ``x(k|k) = x(k|k-1) + M (y - C x(k|k-1))``.
+    Sigma : ndarray, shape (n, n)
+        The posterior covariance of ``x(k) - x(k|k)``.
+    K_f : ndarray, shape (n, ny)
+        The measurement-update gain: ``x(k|k) = x(k|k-1) + K_f (y - C x(k|k-1))``.
 
     Raises
     ------
@@ -202,21 +204,21 @@ def covariance_update(P: ArrayLike, C: ArrayLike, R: ArrayLike
 
 
 def covariance_predict(P: ArrayLike, A: ArrayLike, W: ArrayLike) -> NDArray[np.float64]:
-    """The time update of a Kalman filter's covariance, ``A P A^T + W``.
+    """The time update of a Kalman filter's covariance, ``A Sigma A^T + B_w Sigma_w B_w^T``.
 
     Parameters
     ----------
     P : array_like, shape (n, n)
-        The covariance of ``x(k) - x(k|k)``.
+        ``Sigma``, the posterior covariance of ``x(k) - x(k|k)``.
     A : array_like, shape (n, n)
         The state matrix of the step from ``k`` to ``k + 1``.
     W : array_like, shape (n, n)
-        The process noise in the state, ``G Q G^T``.
+        The process noise in the state, ``B_w Sigma_w B_w^T``.
 
     Returns
     -------
     ndarray, shape (n, n)
-        The prior covariance of ``x(k+1) - x(k+1|k)`` (symmetrised).
+        ``Sigma^-``, the prior covariance of ``x(k+1) - x(k+1|k)`` (symmetrised).
 
     Raises
     ------
@@ -235,7 +237,7 @@ def covariance_predict(P: ArrayLike, A: ArrayLike, W: ArrayLike) -> NDArray[np.f
 
 
 class KalmanFilter:
-    """Steady-state Kalman filter of ``x(k+1) = A x + B u + G w``, ``y = C x + v``.
+    """Steady-state Kalman filter of ``x(k+1) = A x + B u + B_w w``, ``y = C x + v``.
 
     Parameters
     ----------
@@ -244,34 +246,36 @@ class KalmanFilter:
     C : array_like, shape (ny, n)
         Output matrix.
     process_covariance : array_like, shape (nw, nw)
-        Covariance ``Q`` of the process noise ``w`` (symmetric, positive semidefinite),
-        in the coordinates of ``noise_input``.
+        Covariance ``Sigma_w`` of the process noise ``w`` (symmetric, positive
+        semidefinite), in the coordinates of ``noise_input``.
     measurement_covariance : array_like, shape (ny, ny)
-        Covariance ``R`` of the measurement noise ``v`` (symmetric, positive definite).
+        Covariance ``Sigma_v`` of the measurement noise ``v`` (symmetric, positive
+        definite).
     B : array_like, shape (n, nu), optional
         Input matrix; without it the model has no known input (``nu = 0``).
     noise_input : array_like, shape (n, nw), optional
-        ``G``, how the process noise enters the state; the identity by default.
+        ``B_w``, how the process noise enters the state; the identity by default.
 
     Attributes
     ----------
     A, B, C : ndarray
         The model (``B`` has shape (n, 0) when not given).
     noise_input : ndarray
-        ``G``.
+        ``B_w``.
     process_covariance, measurement_covariance : ndarray
-        ``Q`` and ``R`` (symmetrised).
+        ``Sigma_w`` and ``Sigma_v`` (symmetrised).
     covariance : ndarray, shape (n, n)
-        ``P``, the steady-state covariance of the prediction error
+        ``Sigma^-``, the steady-state covariance of the prediction error
         ``x(k) - x(k|k-1)``, from :func:`control.dare`.
     gain : ndarray, shape (n, ny)
-        The measurement-update gain ``M = P C^T (C P C^T + R)^{-1}``.
+        The measurement-update gain ``K_f = Sigma^- C^T (C Sigma^- C^T + Sigma_v)^{-1}``.
     predictor_gain : ndarray, shape (n, ny)
-        ``L = A M``, the gain of the one-step predictor (``control.dlqe``'s ``L``).
+        ``K_pr = A K_f``, the gain of the one-step predictor (the gain that
+        ``control.dlqe`` returns and calls ``L``).
     innovation_covariance : ndarray, shape (ny, ny)
-        ``C P C^T + R``, the covariance of the innovation.
+        ``Sigma_e = C Sigma^- C^T + Sigma_v``, the covariance of the innovation.
     poles : ndarray of complex, shape (n,)
-        The estimator poles, the eigenvalues of ``A - L C``.
+        The estimator poles, the eigenvalues of ``A - K_pr C``.
 
     Raises
     ------
@@ -288,13 +292,13 @@ class KalmanFilter:
     hand. The update/predict split is the "current estimator": the MPC uses the
     filtered estimate ``x(k|k)`` and then predicts with the model,
     ``x(k+1|k) = A x(k|k) + B u(k)``; the two steps together are the predictor with
-    gain ``L = A M``.
+    gain ``K_pr = A K_f``.
 
     Examples
     --------
     >>> import numpy as np
     >>> kf = KalmanFilter([[1.0]], [[1.0]], [[1.0]], [[1.0]])
-    >>> round(float(kf.covariance[0, 0]), 4)  # P = (1 + sqrt 5) / 2
+    >>> round(float(kf.covariance[0, 0]), 4)  # Sigma^- = (1 + sqrt 5) / 2
     1.618
     """
 
@@ -357,7 +361,7 @@ class KalmanFilter:
         P = np.asarray(P, dtype=float)
         P = 0.5 * (P + P.T)
         S = C @ P @ C.T + R
-        M = np.linalg.solve(S.T, (P @ C.T).T).T  # P C^T S^{-1}
+        M = np.linalg.solve(S.T, (P @ C.T).T).T  # K_f = Sigma^- C^T Sigma_e^{-1}
 
         self.A, self.B, self.C = A, B, C
         self.noise_input = G
@@ -423,7 +427,7 @@ class KalmanFilter:
         return self._vector(y, self.ny, "y") - self.C @ x_pred
 
     def update(self, x_pred: ArrayLike, y: ArrayLike) -> NDArray[np.float64]:
-        """Measurement update ``x(k|k) = x(k|k-1) + M (y - C x(k|k-1))``.
+        """Measurement update ``x(k|k) = x(k|k-1) + K_f (y - C x(k|k-1))``.
 
         Parameters
         ----------
@@ -514,8 +518,8 @@ class KalmanFilter:
         Returns
         -------
         control.StateSpace
-            ``x(k+1|k) = (A - L C) x(k|k-1) + L y + B u``,
-            ``x(k|k) = (I - M C) x(k|k-1) + M y``.
+            ``x(k+1|k) = (A - K_pr C) x(k|k-1) + K_pr y + B u``,
+            ``x(k|k) = (I - K_f C) x(k|k-1) + K_f y``.
         """
         n, ny, nu = self.nx, self.ny, self.nu
         L, M = self.predictor_gain, self.gain

@@ -5,17 +5,19 @@ input and the reference, so it is a few matrix-vector products with matrices com
 once, into preallocated buffers:
 
 1. the filtered estimate and the last input, ``X0 = [x(k|k); u(k-1)] = S w`` with
-   ``w = [x(k|k-1); u(k-1); y(k); r(k+p); 1]`` (``x(k|k) = (I - M C) x(k|k-1) + M y``),
+   ``w = [x(k|k-1); u(k-1); y(k); r(k+p); 1]`` (``x(k|k) = (I - K_f C) x(k|k-1) + K_f y``),
    and in the same product the part of the input that does not depend on the QP,
    ``u(k-1) - K X0`` (``K`` the pre-stabilising gain, zero for plain condensing), and a
    copy of ``r(k+p)``: ``[u(k-1) - K X0; X0; r(k+p)] = S_head w``;
 2. in one product on ``t = [X0; r; 1]``, the linear term of the QP, ``f = F_held t``,
    when the reference is held over the horizon (the usual case: the reference's ``p``
    rows collapse into ``ny`` columns composed once), and every bound of the QP,
-   ``[lower; upper] = G_b t``: the limits depend on the estimate and the last input,
-   and the terminal constraint on the last reference row only (rows of constant
-   ``-inf``/``inf`` bounds come out of the same product);
-3. with a reference preview, ``f = F [X0; vec(R); 1]`` instead.
+   ``[lower; upper] = F_b t`` (``F_b`` is the attribute ``G_bounds``): the limits
+   depend on the estimate and the last input, and the terminal constraint on the last
+   reference row only (rows of constant ``-inf``/``inf`` bounds come out of the same
+   product);
+3. with a reference preview, ``f = F [X0; Y_r; 1]`` instead (``Y_r`` the stacked
+   reference).
 
 DAQP then solves, warm started. After it, with the first move ``z[:nu]`` copied in front
 of them, one product on ``[z[:nu]; u(k-1) - K X0; x(k|k)]`` writes ``u(k) = u(k-1) - K X0
@@ -26,7 +28,7 @@ buffers, used in turn, so that the last plan
 (:attr:`~deltalib.mpc.LinearMPC.last_solution`) can be assembled from the last step's
 buffers only when someone asks for it.
 
-The nominal point (``y`` and ``R`` arrive in absolute units) is folded into the constant
+The nominal point (``y`` and ``Y_r`` arrive in absolute units) is folded into the constant
 columns. The readable version of the same computation is :meth:`DAQPBackend.solve
 <deltalib.mpc.backends.DAQPBackend.solve>` after the estimator's ``update``; the tests
 check that both give the same inputs.
@@ -56,13 +58,13 @@ class FastPath:
     Parameters
     ----------
     qp : CondensedQP
-        The QP (``s = [x(k|k); u(k-1); vec(R); 1]``, deviations from nominal).
+        The QP (``s = [x(k|k); u(k-1); Y_r; 1]``, deviations from nominal).
     filter_gain : ndarray, shape (nx, ny)
-        The estimator's measurement-update gain ``M``.
+        The estimator's measurement-update gain ``K_f``.
     A, B, C : ndarray
         The augmented model.
     y_nominal : ndarray, shape (ny,)
-        The nominal output (``y`` and ``R`` arrive in absolute units).
+        The nominal output (``y`` and ``Y_r`` arrive in absolute units).
     solver : DAQPBackend
 
     Attributes
@@ -74,9 +76,9 @@ class FastPath:
     F_held, F : ndarray
         The linear term's maps for a held reference and for a preview.
     G_bounds : ndarray
-        ``[lower; upper] = G_bounds [X0; r(k+p); 1]`` (simple bounds, then rows).
+        ``F_b``: ``[lower; upper] = F_b [X0; r(k+p); 1]`` (simple bounds, then rows).
     G_t : ndarray
-        ``[F_held; G_bounds]``: both in one product, on ``[u(k-1) - K X0; X0; r(k+p); 1]``
+        ``[F_held; F_b]``: both in one product, on ``[u(k-1) - K X0; X0; r(k+p); 1]``
         (the first ``nu`` columns are zero).
     gain : ndarray, shape (nu, nx + nu)
         The pre-stabilising gain: ``du(k) = z[:nu] - gain @ X0``.
@@ -100,7 +102,7 @@ class FastPath:
         S[:nx, -1] = -filter_gain @ y_nominal
         S[nx:, nx:n] = np.eye(nu)
         self.S = S
-        # 2. f on [X0; vec(R); 1] and, with the reference held, on [X0; r; 1]
+        # 2. f on [X0; Y_r; 1] and, with the reference held, on [X0; r; 1]
         self.r_nominal = r_nom = np.tile(y_nominal, p)
         cr = slice(n, n + p * ny)
         F = qp.F.copy()

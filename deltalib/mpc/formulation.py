@@ -67,9 +67,10 @@ class PredictionMatrices:
     Theta : ndarray, shape (p ny, m nu)
         ``Y`` per unit of the moves ``dU``: each column a sampled step response.
     T : ndarray, shape (p nu, m nu)
-        The planned inputs per unit of the moves: ``U = Iu u(k-1) + T dU``.
+        The blocking matrix ``Lambda``, the planned inputs per unit of the moves:
+        ``U = I_bar u(k-1) + Lambda dU``.
     Iu : ndarray, shape (p nu, nu)
-        ``U`` per unit of ``u(k-1)``.
+        ``I_bar``, ``U`` per unit of ``u(k-1)`` (stacked identities).
     G : ndarray, shape (p ny, p nu)
         ``Y = Sx x + G U``.
     Ap : ndarray, shape (nx, nx)
@@ -97,7 +98,8 @@ def prediction_matrices(
 
     .. math:: Y = S_x\\,x(k) + S_u\\,u(k-1) + \\Theta\\,\\Delta U,
 
-    and the planned inputs ``U = [u(k|k); ...; u(k+p-1|k)] = I_u u(k-1) + T dU``.
+    and the planned inputs ``U = [u(k|k); ...; u(k+p-1|k)] = I_bar u(k-1) + Lambda dU``
+    (the fields ``Iu`` and ``T``).
 
     Parameters
     ----------
@@ -224,7 +226,7 @@ def augmented_model(Ap: ArrayLike, Bp: ArrayLike, Cp: ArrayLike,
     A = np.zeros((nxp + nd, nxp + nd))
     A[:nxp, :nxp] = Ap
     A[:nxp, nxp:] = Bd
-    A[nxp:, nxp:] = np.eye(nd)  # (17) with Z = I: integrators
+    A[nxp:, nxp:] = np.eye(nd)  # (17) with A_bar = I: integrators
     B = np.vstack([Bp, np.zeros((nd, nu))])
     C = np.hstack([Cp, Dd])
     return AugmentedModel(A=A, B=B, C=C, plant=(Ap, Bp, Cp), Bd=Bd, Dd=Dd,
@@ -274,8 +276,9 @@ def _xi_weights(model: AugmentedModel, w: QPWeights):
 def lqr_move_gain(model: AugmentedModel, w: QPWeights) -> tuple[NDArray, NDArray]:
     """The LQR of the MPC's own stage cost, on ``xi = [x_plant; u(k-1)]`` with input du.
 
-    Stage cost ``xi^T Q xi + du^T R du`` with ``Q = diag(C^T W_y^2 C, W_u^2)`` and
-    ``R = W_du^2``; solved with :func:`control.dare`.
+    Stage cost ``xi^T Q_xi xi + du^T Q_du du`` with ``Q_xi = diag(C^T W_y^2 C, W_u^2)``
+    and ``Q_du = W_du^2``; solved with :func:`control.dare` (``Q_xi`` and ``Q_du`` are
+    its ``Q`` and ``R``).
 
     Parameters
     ----------
@@ -288,8 +291,8 @@ def lqr_move_gain(model: AugmentedModel, w: QPWeights) -> tuple[NDArray, NDArray
     -------
     K : ndarray, shape (nu, nx_plant + nu)
         The gain of ``du = -K xi``.
-    P : ndarray, shape (nx_plant + nu, nx_plant + nu)
-        The Riccati solution: ``xi^T P xi`` is the infinite-horizon cost.
+    Q_f : ndarray, shape (nx_plant + nu, nx_plant + nu)
+        The Riccati solution: ``xi^T Q_f xi`` is the infinite-horizon cost.
 
     Raises
     ------
@@ -319,7 +322,8 @@ class TerminalCost:
     """The terminal weight and the steady-state target it is measured from.
 
     The cost beyond the horizon is ``|factor (xi(k+p) - xi_s)|^2`` with
-    ``factor^T factor = P - Q`` (the MPC cost already counts the stage at ``p``) and
+    ``factor^T factor = Q_f - Q_xi`` (``Q_f`` the Riccati solution, ``Q_xi`` the stage
+    weight of :func:`lqr_move_gain`; the MPC cost already counts the stage at ``p``) and
     ``xi_s = target_r r(k+p) - target_d d``, the steady state that holds the outputs
     at the last reference row given the disturbance estimate ``d``.
 
@@ -327,9 +331,9 @@ class TerminalCost:
     ----------
     factor : ndarray, shape (nxi, nxi)
     P : ndarray, shape (nxi, nxi)
-        The Riccati solution.
+        ``Q_f``, the Riccati solution.
     gain : ndarray, shape (nu, nxi)
-        The LQR gain that ``P`` belongs to.
+        The LQR gain that ``Q_f`` belongs to.
     target_r : ndarray, shape (nxi, ny)
     target_d : ndarray, shape (nxi, nd)
     """
@@ -342,7 +346,7 @@ class TerminalCost:
 
 
 def _psd_sqrt(P: NDArray) -> NDArray:
-    """A factor ``L`` with ``L.T @ L = P`` for a symmetric positive semidefinite P."""
+    """A factor ``W`` with ``W.T @ W = P`` for a symmetric positive semidefinite ``P``."""
     w, V = np.linalg.eigh(0.5 * (P + P.T))
     w = np.clip(w, 0.0, None)
     return (V * np.sqrt(w)).T
@@ -492,7 +496,7 @@ class CondensedQP:
 
     ``z = [V; eps]`` (the free variables of :class:`LiftedPrediction`, then the slack
     when there are soft output limits). The linear term and the bounds are affine in
-    ``s = [X0; vec(R); 1]`` (``X0 = [x(k|k); u(k-1)]``, ``R`` the reference rows, all
+    ``s = [X0; Y_r; 1]`` (``X0 = [x(k|k); u(k-1)]``, ``Y_r`` the reference rows, all
     deviations from the nominal point): ``f = F @ s`` and ``lower = L @ s``,
     ``upper = U @ s`` on the rows where they are finite, and constant ``-inf``/``inf``
     elsewhere. Rows are ordered: two-sided, then lower-only, then upper-only.
@@ -518,7 +522,8 @@ class CondensedQP:
         Whether ``z`` ends with the slack.
     condensing : {"plain", "prestabilised"}
     terminal_set : tuple (G, g) or None
-        The terminal constraint ``G (xi(k+p) - xi_s) <= g`` (upper-only rows, last).
+        The terminal constraint ``Psi (xi(k+p) - xi_s) <= psi``, given as
+        ``(G, g) = (Psi, psi)`` (upper-only rows, last).
     """
 
     H: NDArray[np.float64]
@@ -544,7 +549,7 @@ class CondensedQP:
         return self.H.shape[0]
 
     def linear_term(self, s: NDArray) -> NDArray[np.float64]:
-        """``f`` at ``s = [X0; vec(R); 1]``."""
+        """``f`` at ``s = [X0; Y_r; 1]``."""
         return self.F @ s
 
     def bounds(self, s: NDArray) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -592,7 +597,7 @@ class Plan:
         The moves (m nu), inputs (p nu) and outputs (p ny) over the horizon.
     slack : float
     cost : float
-        The whole cost ``J`` (terminal cost and slack penalty included).
+        The whole cost (terminal cost and slack penalty included).
     """
 
     du: NDArray[np.float64]
@@ -802,7 +807,8 @@ def condense(model: AugmentedModel, horizon: int, control_horizon: int, weights:
         The variables of the QP: the moves, or the corrections to the LQR moves (see
         the module's docstring). Same optimum; better conditioning when pre-stabilised.
     terminal_set : tuple (G, g), optional
-        A terminal constraint ``G (xi(k+p) - xi_s) <= g`` on the terminal state's
+        A terminal constraint ``Psi (xi(k+p) - xi_s) <= psi``, given as
+        ``(G, g) = (Psi, psi)``, on the terminal state's
         deviation from the steady-state target (needs ``terminal``, for ``xi_s``).
 
     Returns

@@ -81,7 +81,7 @@ def unconstrained_controller(mpc: LinearMPC) -> ct.StateSpace:
     Sx[:nx, :nx] -= M @ C
     Sy = np.vstack([M, np.zeros((nu, ny))])
     sel_u = np.hstack([np.zeros((nu, nx)), np.eye(nu)])
-    G_X = -E0 @ F_X - Kbar + sel_u  # u(k) = G_X X0 + G_r r
+    G_X = -E0 @ F_X - Kbar + sel_u  # u(k) = K_X X0 + K_r r (K_X, K_r: G_X, G_r here)
     G_r = -E0 @ F_r @ Tr
     Cc, Dy = G_X @ Sx, G_X @ Sy
     Ahat = np.zeros((n, n))
@@ -159,12 +159,14 @@ def closed_loop(mpc: LinearMPC, plant: ct.StateSpace | None = None) -> ct.StateS
 
 
 def input_loop(mpc: LinearMPC, plant: ct.StateSpace | None = None) -> ct.StateSpace:
-    """The loop transfer function at the plant input, ``L(z) = -K_y(z) P(z)``.
+    """The loop transfer function at the plant input, ``L_loop(z) = -K_y(z) G(z)``.
 
     Cut the loop at the plant's inputs: a signal entering the plant there comes back,
-    through the plant and the controller (reference zero), as ``-L`` times itself. The
-    gain and phase margins, the sensitivity ``S = (I + L)^{-1}`` and the complementary
-    sensitivity ``T = L (I + L)^{-1}`` at the input come from this ``L``.
+    through the plant ``G(z)`` and the controller ``K_y(z)`` (reference zero), as
+    ``-L_loop`` times itself. The gain and phase margins, the sensitivity
+    ``S = (I + L_loop)^{-1}`` and the complementary sensitivity
+    ``S_c = L_loop (I + L_loop)^{-1}`` at the input come from this ``L_loop`` (the
+    book's script L).
 
     Parameters
     ----------
@@ -177,7 +179,7 @@ def input_loop(mpc: LinearMPC, plant: ct.StateSpace | None = None) -> ct.StateSp
     -------
     control.StateSpace
         Inputs ``<input>_in`` (the cut plant inputs), outputs ``<input>_back`` (minus
-        the controller's outputs), so that ``L`` is square.
+        the controller's outputs), so that ``L_loop`` is square.
     """
     ctrl = unconstrained_controller(mpc)
     sysp = _discrete_plant(mpc, plant)

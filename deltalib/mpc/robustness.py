@@ -3,7 +3,8 @@
 While no limit is active the MPC is the linear controller of
 :func:`~deltalib.mpc.unconstrained_controller`, and its loop at the
 plant input, :func:`~deltalib.mpc.input_loop`, is an ordinary
-discrete loop transfer function ``L``. Chapter 16 reads its robustness from ``L``:
+discrete loop transfer function ``L_loop`` (the book's script L). Chapter 16 reads its
+robustness from ``L_loop``:
 
 * :func:`loop_at_a_time`: the SISO loop seen at one plant input while the other
   loops stay closed, whose gain and phase margins are the *loop-at-a-time* margins;
@@ -48,7 +49,7 @@ class DiskMargin:
         ``|delta| < alpha``. Zero if the nominal loop is unstable, ``inf`` if no
         frequency limits it.
     frequency : float
-        The frequency (rad/s) of the worst case, ``argmax sigma_max(S - T) / 2``.
+        The frequency (rad/s) of the worst case, ``argmax sigma_max(S - S_c) / 2``.
     gain_margin : tuple of float
         ``((2 - alpha) / (2 + alpha), (2 + alpha) / (2 - alpha))``: the gain
         factors the loop tolerates (upper value ``inf`` when ``alpha >= 2``).
@@ -71,12 +72,13 @@ def _margins_of_alpha(alpha: float) -> tuple[tuple[float, float], float]:
 
 
 def disk_margin(L: ct.StateSpace | ct.TransferFunction, omega: ArrayLike) -> DiskMargin:
-    """The symmetric disk margin of the loop ``L`` under negative feedback.
+    """The symmetric disk margin of the loop ``L_loop`` under negative feedback.
 
-    With ``S = (I + L)^{-1}`` and ``T = L (I + L)^{-1}``, the symmetric (skew zero)
-    disk margin is (Seiler, Packard & Gahinet, 2020, with ``sigma = 0``)
+    With the sensitivity ``S = (I + L_loop)^{-1}`` and the complementary sensitivity
+    ``S_c = L_loop (I + L_loop)^{-1}``, the symmetric (skew zero) disk margin is
+    (Seiler, Packard & Gahinet, 2020)
 
-    ``alpha = 1 / max_omega sigma_max((S - T) / 2) = 1 / max_omega sigma_max(S - I / 2)``.
+    ``alpha = 1 / max_omega sigma_max((S - S_c) / 2) = 1 / max_omega sigma_max(S - I / 2)``.
 
     For a SISO loop this is the exact disk margin: the loop stays stable for every
     gain and phase change ``f = (2 + delta) / (2 - delta)``, ``|delta| < alpha``,
@@ -89,11 +91,11 @@ def disk_margin(L: ct.StateSpace | ct.TransferFunction, omega: ArrayLike) -> Dis
     Parameters
     ----------
     L : control.StateSpace or control.TransferFunction
-        The square loop transfer function (continuous or discrete), e.g.
+        The square loop transfer function ``L_loop`` (continuous or discrete), e.g.
         :func:`~deltalib.mpc.input_loop` or
         :func:`loop_at_a_time`.
     omega : array_like
-        Frequencies in rad/s at which ``S - T`` is evaluated (for a discrete loop, up
+        Frequencies in rad/s at which ``S - S_c`` is evaluated (for a discrete loop, up
         to the Nyquist frequency ``pi / dt``); the maximum is taken over these
         samples, so a grid too coarse near the peak overestimates ``alpha``.
 
@@ -101,7 +103,7 @@ def disk_margin(L: ct.StateSpace | ct.TransferFunction, omega: ArrayLike) -> Dis
     -------
     DiskMargin
         ``alpha``, the frequency of the worst case, and the gain and phase margins
-        ``alpha`` implies. If the closed loop ``(I + L)^{-1}`` is unstable,
+        ``alpha`` implies. If the closed loop ``(I + L_loop)^{-1}`` is unstable,
         ``alpha = 0`` and the margins are ``(1, 1)`` and 0 deg.
 
     Raises
@@ -196,7 +198,7 @@ def _phase_margin(at, refine, w_pm) -> tuple[float, float]:
         wr = refine(lambda x: abs(at(x)) - 1.0, float(w))
         if wr is None:
             continue
-        p = float(np.degrees(np.angle(-at(wr))))  # 180 deg + the phase of L
+        p = float(np.degrees(np.angle(-at(wr))))  # 180 deg + the phase of L_loop
         if p < best_pm:
             best_pm, best_w = p, wr
     return best_pm, best_w
@@ -207,20 +209,21 @@ def loop_margins(L: ct.StateSpace | ct.TransferFunction, *,
     """Gain and phase margins of a SISO loop, each crossing checked and refined.
 
     :func:`control.stability_margins` (``returnall=True``) finds the phase crossovers
-    (``L`` real and negative) and the gain crossovers (``|L| = 1``) as roots of a
+    (``L_loop`` real and negative) and the gain crossovers (``|L_loop| = 1``) as roots of a
     polynomial. For a high-order discrete loop these roots are inaccurate and can
     include spurious ones, and an integrator adds a crossing at ``omega = 0``. Here
     each candidate above ``1e-9`` rad/s is refined on the frequency response itself
-    (:func:`scipy.optimize.brentq` on ``Im L`` or ``|L| - 1`` within ``+-bracket``,
+    (:func:`scipy.optimize.brentq` on ``Im L_loop`` or ``|L_loop| - 1`` within ``+-bracket``,
     relative, of the candidate) and kept only if such a crossing exists there, with
-    ``Re L < 0`` for a phase crossover. A crossing at ``omega = 0`` counts only if
-    ``L`` is finite there (not for an integrator, whose phase at zero frequency is
+    ``Re L_loop < 0`` for a phase crossover. A crossing at ``omega = 0`` counts only if
+    ``L_loop`` is finite there (not for an integrator, whose phase at zero frequency is
     not a crossing).
 
     Parameters
     ----------
     L : control.StateSpace or control.TransferFunction
-        A SISO loop transfer function (negative feedback), continuous or discrete.
+        A SISO loop transfer function ``L_loop`` (negative feedback), continuous or
+        discrete.
     bracket : float, default 0.05
         Relative half-width of the frequency interval searched around a candidate.
 
@@ -301,8 +304,8 @@ def loop_at_a_time(mpc: LinearMPC, plant: ct.StateSpace | None = None,
     """The SISO loop at plant input ``channel`` with the other loops closed.
 
     Break the loop at one plant input only: the signal injected there comes back,
-    through the plant, the controller and the other (closed) loops, as ``-L_i`` times
-    itself. The gain and phase margins of ``L_i`` (e.g. with
+    through the plant, the controller and the other (closed) loops, as ``-L_loop_i``
+    times itself. The gain and phase margins of ``L_loop_i`` (e.g. with
     :func:`control.stability_margins`) are the loop-at-a-time margins of that
     channel: how much gain or phase that one input may lose while the others are
     exact.

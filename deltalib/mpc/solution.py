@@ -61,7 +61,7 @@ class MPCSolution:
     slack : float
         The output-limit relaxation ``varepsilon`` (0 when no output limit is set).
     cost : float
-        The value of the whole cost ``J`` at the optimum (terminal cost included).
+        The value of the whole cost at the optimum (terminal cost included).
     solver : str
         The solver used.
     status : str

@@ -402,7 +402,7 @@ def soft_limit_multiplier(mpc: LinearMPC) -> float:
     -------
     float
         ``sum(lambda_i)`` over the soft rows, in units of the cost per unit of
-        output (the cost ``J`` of :class:`~deltalib.mpc.LinearMPC`).
+        output (the cost of :class:`~deltalib.mpc.LinearMPC`).
 
     Raises
     ------

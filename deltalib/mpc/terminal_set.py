@@ -58,17 +58,19 @@ _LQR = "lqr_terminal_set"
 
 @dataclass(frozen=True, eq=False)
 class AdmissibleSet:
-    """The polyhedron ``{x : G x <= g}`` returned by :func:`maximal_admissible_set`.
+    """The polyhedron ``{x : Psi x <= psi}`` returned by :func:`maximal_admissible_set`.
 
-    It unpacks as the pair ``(G, g)``: ``G, g = maximal_admissible_set(A, H, h)``.
+    The fields ``G`` and ``g`` hold ``Psi`` and ``psi``; it unpacks as the pair
+    ``(G, g)``: ``G, g = maximal_admissible_set(A, H, h)``.
 
     Attributes
     ----------
     G : ndarray, shape (m, n)
-        Constraint rows, each of Euclidean norm 1, none redundant.
+        ``Psi``, the constraint rows, each of Euclidean norm 1, none redundant.
     g : ndarray, shape (m,)
-        Right-hand sides; with unit rows ``g[i]`` is the distance from the origin to the
-        i-th facet, and every ``g[i] > 0`` (the origin is an interior point).
+        ``psi``, the right-hand sides; with unit rows ``g[i]`` is the distance from the
+        origin to the i-th facet, and every ``g[i] > 0`` (the origin is an interior
+        point).
     iterations : int
         The determinedness index :math:`k^*`: the smallest ``k`` with
         :math:`\\mathcal{O}_k = \\mathcal{O}_{k+1}`. Every facet is a constraint
@@ -90,7 +92,7 @@ class AdmissibleSet:
         yield self.g
 
     def contains(self, x: ArrayLike, tol: float = 1e-9) -> NDArray[np.bool_] | bool:
-        """Whether ``G x <= g + tol`` for one point (shape (n,)) or many (shape (N, n))."""
+        """Whether ``Psi x <= psi + tol`` for one point (shape (n,)) or many (shape (N, n))."""
         pts = np.asarray(x, dtype=float)
         inside = np.all(pts @ self.G.T <= self.g + tol, axis=-1)
         return bool(inside) if pts.ndim == 1 else inside
@@ -134,7 +136,7 @@ def _polyhedron(G: ArrayLike, g: ArrayLike, func: str) -> tuple[NDArray, NDArray
 
 # ---------------------------------------------------------------------- linear programs
 def _linprog(c: NDArray, G: NDArray, g: NDArray) -> object:
-    """``min c x`` subject to ``G x <= g`` (free variables) with HiGHS."""
+    """``min c x`` subject to ``Psi x <= psi`` (given as ``G``, ``g``) with HiGHS."""
     res = linprog(c, A_ub=G, b_ub=g, bounds=(None, None), method="highs")
     if res.status == 2:
         # HiGHS's presolve can report an unbounded problem as infeasible: solve it again
@@ -145,7 +147,7 @@ def _linprog(c: NDArray, G: NDArray, g: NDArray) -> object:
 
 
 def _lp_max(c: NDArray, G: NDArray, g: NDArray, func: str) -> float:
-    """``max c x`` subject to ``G x <= g``; ``inf`` when unbounded."""
+    """``max c x`` subject to ``Psi x <= psi`` (``G``, ``g``); ``inf`` when unbounded."""
     res = _linprog(-c, G, g)
     if res.status == 0:
         return float(-res.fun)
@@ -164,17 +166,19 @@ def _lp_max(c: NDArray, G: NDArray, g: NDArray, func: str) -> float:
 def remove_redundant_rows(
     G: ArrayLike, g: ArrayLike, *, tol: float = 1e-7
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.intp]]:
-    """Drop the rows of ``G x <= g`` that do not change the set.
+    """Drop the rows of ``Psi x <= psi`` that do not change the set.
 
-    Row ``i`` is redundant when :math:`\\max\\{G_i x : G_j x \\le g_j,\\ j \\ne i\\} \\le
-    g_i + \\mathrm{tol}\\,\\lVert G_i \\rVert` (one linear program per row, against the
-    rows kept so far and those not yet checked), so of two equal rows one stays.
-    All-zero rows with ``g_i >= 0`` are dropped without a linear program.
+    Row ``i`` is redundant when :math:`\\max\\{\\Psi_i x : \\Psi_j x \\le \\psi_j,\\ j \\ne
+    i\\} \\le \\psi_i + \\mathrm{tol}\\,\\lVert \\Psi_i \\rVert` (one linear program per row,
+    against the rows kept so far and those not yet checked), so of two equal rows one
+    stays. All-zero rows with ``psi_i >= 0`` are dropped without a linear program.
 
     Parameters
     ----------
     G : array_like, shape (m, n)
+        ``Psi``, the rows of the polyhedron.
     g : array_like, shape (m,)
+        ``psi``, its right-hand sides.
     tol : float, default 1e-7
         Tolerance, relative to the row norm (a distance).
 
@@ -188,7 +192,7 @@ def remove_redundant_rows(
     Raises
     ------
     ValueError
-        On wrong shapes or non-finite entries, if an all-zero row has ``g_i < 0`` (the set
+        On wrong shapes or non-finite entries, if an all-zero row has ``psi_i < 0`` (the set
         is empty), or if a linear program fails.
     """
     func = "remove_redundant_rows"
@@ -286,7 +290,7 @@ def maximal_admissible_set(
     Returns
     -------
     AdmissibleSet
-        ``G`` (rows of norm 1, none redundant), ``g`` (> 0), ``iterations`` (the
+        ``G`` (``Psi``, rows of norm 1, none redundant), ``g`` (``psi`` > 0), ``iterations`` (the
         determinedness index :math:`k^*`) and ``origin`` (which row of ``H``, how many
         steps ahead, each facet is). It unpacks as ``G, g``.
 
@@ -409,15 +413,17 @@ def _finish(F: NDArray, origin: NDArray, k_star: int, tol: float) -> AdmissibleS
 
 # ---------------------------------------------------------------------- drawing helpers
 def chebyshev_center(G: ArrayLike, g: ArrayLike) -> tuple[NDArray[np.float64], float]:
-    """Centre and radius of the largest ball inside ``{x : G x <= g}``.
+    """Centre and radius of the largest ball inside ``{x : Psi x <= psi}``.
 
-    Solves the linear program :math:`\\max r` subject to :math:`G_i x + r \\lVert G_i
-    \\rVert \\le g_i`.
+    Solves the linear program :math:`\\max r` subject to :math:`\\Psi_i x + r \\lVert \\Psi_i
+    \\rVert \\le \\psi_i`.
 
     Parameters
     ----------
     G : array_like, shape (m, n)
+        ``Psi``, the rows of the polyhedron.
     g : array_like, shape (m,)
+        ``psi``, its right-hand sides.
 
     Returns
     -------
@@ -449,7 +455,7 @@ def chebyshev_center(G: ArrayLike, g: ArrayLike) -> tuple[NDArray[np.float64], f
 
 
 def polytope_vertices(G: ArrayLike, g: ArrayLike) -> NDArray[np.float64]:
-    """Vertices of the bounded polyhedron ``{x : G x <= g}`` (a polytope).
+    """Vertices of the bounded polyhedron ``{x : Psi x <= psi}`` (a polytope).
 
     Uses :class:`scipy.spatial.HalfspaceIntersection` (Qhull) with the Chebyshev centre
     (:func:`chebyshev_center`) as the interior point. We chose scipy over a dedicated
@@ -460,7 +466,9 @@ def polytope_vertices(G: ArrayLike, g: ArrayLike) -> NDArray[np.float64]:
     Parameters
     ----------
     G : array_like, shape (m, n), n >= 2
+        ``Psi``, the rows of the polyhedron.
     g : array_like, shape (m,)
+        ``psi``, its right-hand sides.
 
     Returns
     -------
@@ -511,16 +519,18 @@ def slice_2d(
     *,
     tol: float = 1e-7,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """The slice of ``{x : G x <= g}`` through two coordinates, the others held fixed.
+    """The slice of ``{x : Psi x <= psi}`` through two coordinates, the others held fixed.
 
     With ``x[dims] = z`` free and the other coordinates ``x[o] = fixed[o]``, the slice is
-    :math:`\\{z : G_{:,dims}\\, z \\le g - G_{:,o}\\, x_o\\}`; rows that no longer bind
-    are removed (:func:`remove_redundant_rows`).
+    :math:`\\{z : \\Psi_{:,dims}\\, z \\le \\psi - \\Psi_{:,o}\\, x_o\\}`; rows that no
+    longer bind are removed (:func:`remove_redundant_rows`).
 
     Parameters
     ----------
     G : array_like, shape (m, n)
+        ``Psi``, the rows of the polyhedron.
     g : array_like, shape (m,)
+        ``psi``, its right-hand sides.
     dims : pair of int
         The two coordinates kept, in the order of the slice's axes.
     fixed : array_like, shape (n,), optional
@@ -578,9 +588,9 @@ def project_2d(
     *,
     tol: float = 1e-9,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    r"""The projection of the polytope ``{x : G x <= g}`` onto two coordinates.
+    r"""The projection of the polytope ``{x : Psi x <= psi}`` onto two coordinates.
 
-    The shadow :math:`\{(x_{d_1}, x_{d_2}) : G x \le g\}` is a convex polygon. It is
+    The shadow :math:`\{(x_{d_1}, x_{d_2}) : \Psi x \le \psi\}` is a convex polygon. It is
     found exactly from support points: the linear program :math:`\max_x w^T P x` over the
     set (``P`` picks ``dims``) gives a vertex of the shadow in direction ``w``. Starting
     from the four axis directions, each edge of the current polygon is tested with its
@@ -592,7 +602,9 @@ def project_2d(
     Parameters
     ----------
     G : array_like, shape (m, n)
+        ``Psi``, the rows of the polytope.
     g : array_like, shape (m,)
+        ``psi``, its right-hand sides.
     dims : pair of int
         The two coordinates, in the order of the polygon's axes.
     tol : float, default 1e-9
@@ -744,7 +756,7 @@ def lqr_terminal_set(
     Returns
     -------
     AdmissibleSet
-        ``{xi : G xi <= g}`` in deviation coordinates; ``origin[:, 0]`` indexes the rows
+        ``{xi : Psi xi <= psi}`` in deviation coordinates; ``origin[:, 0]`` indexes the rows
         of ``H`` in the order ``du`` upper, ``du`` lower, ``u`` upper, ``u`` lower,
         ``u(k-1)`` upper, ``u(k-1)`` lower, ``y`` upper, ``y`` lower (each over the
         channels, finite limits only).
