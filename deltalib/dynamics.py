@@ -269,7 +269,7 @@ def platform_hessian_parts(
     """
     n = jac.shape[0]
     eye = np.eye(3)
-    # G[n, i, :, j] = J[:, j] - delta_ij E_i'  (the forearm velocity per unit thd_j)
+    # g[n, i, :, j] = J[:, j] - delta_ij E_i'  (the forearm velocity per unit thd_j)
     g = jac[:, None, :, :] - eye[None, :, None, :] * de[:, :, :, None]
     c = -np.einsum("nixj,nixk->nijk", g, g)
     diag = np.einsum("nix,nix->ni", s, dde)
@@ -343,7 +343,7 @@ def jacobian_derivative(robot: DeltaRobot, theta: ArrayLike,
 # any doubt, and the public function then runs the batched code.
 
 def _dynamics_constants(robot: DeltaRobot) -> tuple[float, float, float, float]:
-    """``(I_a, m_p, g K, m_p g)`` as floats (K the arm's first moment), once per robot.
+    """``(I_a, m_p, g m_1, m_p g)`` as floats (``m_1 = m_u c L + m_e L``), once per robot.
 
     Kept in the instance ``__dict__`` like the robot's cached properties (the robot is
     immutable).
@@ -451,7 +451,7 @@ def _inverse_one(robot: DeltaRobot, kin: tuple, w1: float, w2: float, w3: float,
 
 
 def _gravity_one(robot: DeltaRobot, kin: tuple) -> tuple[float, float, float]:
-    """:func:`gravity_torque` of one pose in floats: ``m_p g J[2, i] - g K cos theta_i``."""
+    """:func:`gravity_torque` of one pose in floats: ``m_p g J[2, i] - g m_1 cos theta_i``."""
     _, _, gk, mpg = _dynamics_constants(robot)
     (c1, c2, c3), (j1, j2, j3) = kin[0], kin[7]
     return mpg * j1[2] - gk * c1, mpg * j2[2] - gk * c2, mpg * j3[2] - gk * c3

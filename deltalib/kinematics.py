@@ -572,7 +572,7 @@ def fk_both(
 def jacobian_parts(
     robot: DeltaRobot, th: NDArray[np.float64], pts: NDArray[np.float64]
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """The two factors of :func:`jacobian`: ``J_x p_dot = J_q theta_dot``.
+    """The two factors of :func:`jacobian`: ``J_x p_dot = J_theta theta_dot``.
 
     Chapter 5 shows this function.
 
@@ -590,7 +590,7 @@ def jacobian_parts(
     jx : ndarray, shape (n, 3, 3)
         ``J_x``: row i is the forearm vector ``s_i`` (m).
     jq : ndarray, shape (n, 3)
-        The diagonal of ``J_q``: ``s_i . dE_i/dtheta_i`` (m^2/rad).
+        The diagonal of ``J_theta``: ``s_i . dE_i/dtheta_i`` (m^2/rad).
     """
     u = robot.arm_directions
     elbows = robot.base_joints[None] + robot.upper_arm * (
@@ -607,8 +607,8 @@ def jacobian(robot: DeltaRobot | str, theta: ArrayLike) -> NDArray[np.float64]:
     """Velocity Jacobian ``J`` with ``p_dot = J @ theta_dot``.
 
     Differentiating each closure equation ``|s_i|^2 = l^2`` with ``s_i`` the forearm
-    vector gives ``J_x p_dot = J_q theta_dot`` with ``J_x`` rows ``s_i^T`` and
-    ``J_q = diag(s_i . dE_i/dtheta_i)``; so ``J = J_x^{-1} J_q``.
+    vector gives ``J_x p_dot = J_theta theta_dot`` with ``J_x`` rows ``s_i^T`` and
+    ``J_theta = diag(s_i . dE_i/dtheta_i)``; so ``J = J_x^{-1} J_theta``.
 
     Parameters
     ----------

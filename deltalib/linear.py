@@ -7,14 +7,15 @@ order,
 .. math::
 
     \\frac{d}{dt}\\begin{bmatrix}\\delta\\theta \\\\ \\delta\\dot\\theta\\end{bmatrix}
-    &= \\begin{bmatrix} 0 & I \\\\ K & 0 \\end{bmatrix}
+    &= \\begin{bmatrix} 0 & I \\\\ A_{21} & 0 \\end{bmatrix}
       \\begin{bmatrix}\\delta\\theta \\\\ \\delta\\dot\\theta\\end{bmatrix} \\\\
     &\\quad + \\begin{bmatrix} 0 \\\\ M_0^{-1} \\end{bmatrix} \\delta\\tau, \\\\
-    K &= -M_0^{-1} \\frac{\\partial \\Gamma}{\\partial \\theta}(\\theta_0),
+    A_{21} &= -M_0^{-1} \\Gamma_\\theta, \\qquad
+    \\Gamma_\\theta = \\frac{\\partial \\Gamma}{\\partial \\theta}(\\theta_0),
 
-with ``M_0 = M(theta0)``. The velocity terms ``P theta_dot`` are quadratic in
-``theta_dot`` and vanish to first order at rest; the term ``dM^{-1}/dtheta (tau0 -
-Gamma)`` vanishes because ``tau0 = Gamma(theta0)``.
+with ``M_0 = M(theta0)`` and the gravity stiffness ``Gamma_theta``. The velocity terms
+``P theta_dot`` are quadratic in ``theta_dot`` and vanish to first order at rest; the
+term ``dM^{-1}/dtheta (tau0 - Gamma)`` vanishes because ``tau0 = Gamma(theta0)``.
 """
 
 from __future__ import annotations
@@ -153,11 +154,12 @@ def linearize(robot: DeltaRobot, theta0: ArrayLike | OperatingPoint,
               *, name: str = "delta_robot_lin") -> ct.StateSpace:
     """The robot linearised about rest at ``theta0`` (the paper's equation (15)).
 
-    ``A = [[0, I], [K, 0]]`` with ``K = -M0^{-1} dGamma/dtheta``,
+    ``A = [[0, I], [A_21, 0]]`` with ``A_21 = -M0^{-1} Gamma_theta``,
     ``B = [[0], [M0^{-1}]]``, ``C = [I, 0]``, ``D = 0``.
 
-    ``dGamma/dtheta`` is the Hessian of the potential energy, computed exactly
-    (:func:`deltalib.dynamics.gravity_stiffness`): the arm terms are explicit,
+    The gravity stiffness ``Gamma_theta = dGamma/dtheta`` is the Hessian of the
+    potential energy, computed exactly (:func:`deltalib.dynamics.gravity_stiffness`):
+    the arm terms are explicit,
     ``g (m_u c L + m_e L) sin theta_i`` on the diagonal, and the platform term is
     ``m_p g d2p_z/dtheta2``, whose second derivatives come from differentiating the
     closure constraints ``|s_i|^2 = l^2`` twice (the same formula as ``Jdot

@@ -739,9 +739,10 @@ def condensed_flops(horizon: int, control_horizon: int | None = None, nx: int = 
     """Floating-point operations of one condensed step, counted from the matrix sizes.
 
     A matrix-vector product of an (a, b) matrix costs ``2 a b`` flops. Per step: the
-    linear term ``f = Fx x + Fu u + Fr R`` (``2 m nu (nx + nu + p ny)``), and one
-    Cholesky-based solve with the (m nu)-square Hessian (``2 (m nu)^2``, the factor is
-    reused); each change of DAQP's active set adds about ``(m nu)^2`` more.
+    linear term ``f = Fx x + Fu u + Fr Y_r`` (``Y_r`` the stacked reference;
+    ``2 m nu (nx + nu + p ny)``), and one Cholesky-based solve with the (m nu)-square
+    Hessian (``2 (m nu)^2``, the factor is reused); each change of DAQP's active set
+    adds about ``(m nu)^2`` more.
     The default sizes are the paper's model with input disturbances (nx = 9).
 
     Returns

@@ -444,7 +444,7 @@ class _LTVCore:
         self.reset()
 
     def _noise_input(self) -> NDArray:
-        """``G``: noise added to the torques enters like them, then the integrators'."""
+        """``B_w``: noise added to the torques enters like them, then the integrators'."""
         G = np.zeros((9, 6))
         G[:6, :3] = self.A[:6, 6:]
         G[6:, 3:] = np.eye(3)
@@ -454,7 +454,7 @@ class _LTVCore:
         return np.diag([self.qn[0]] * 3 + [self.qn[1]] * 3)
 
     def _process_noise(self) -> NDArray:
-        """``G Q G^T`` of the current model (the filter's process noise in the state)."""
+        """``B_w Sigma_w B_w^T`` of the current model (the filter's process noise in the state)."""
         G = self._noise_input()
         Q = G @ self._noise_covariance() @ G.T
         return 0.5 * (Q + Q.T)

@@ -6,13 +6,16 @@ outputs ``Y`` (joint angles in degrees).
 
 The paper says that ``X = [phi1, phi2, phi3, phi1_dot, phi2_dot, phi3_dot]`` and
 ``Y = [phi1, phi2, phi3]``, but its ``C`` is not ``[I 0]``. Since
-``A = [[0, I], [K, 0]]``, the last three states are the time derivatives of the first
+``A = [[0, I], [A_21, 0]]``, the last three states are the time derivatives of the first
 three, and ``C = [C1, 0]`` gives the joint angles in degrees as a linear combination
 ``C1 @ x[:3]`` of the first three states. The published state is therefore the joint
 angles in some other (linear) coordinates. This module undoes that change of
 coordinates (:func:`joint_coordinate_transform`, ``paper_model(coordinates="joint")``)
 and reads off the inertia and gravity stiffness that the published numbers imply
 (:func:`mechanical_blocks`, :func:`implied_inertia`, :func:`implied_stiffness`).
+``A~_21`` and ``B~_2`` (the book's tilde A_21, tilde B_2) are the lower blocks of ``A``
+and ``B`` as printed, in the paper's coordinates; ``Pi`` and ``Pi_1`` the change to
+joint coordinates.
 
 Units: the paper gives none. We take the torques in N m and the states in rad and
 rad/s (the factor 57.2958 = 180/pi in ``C`` turns radians into degrees), so the implied
@@ -86,15 +89,15 @@ _JOINT_STATES = ["theta1", "theta2", "theta3", "theta1_dot", "theta2_dot", "thet
 
 
 def _blocks(a: NDArray, b: NDArray, c: NDArray) -> tuple[NDArray, NDArray, NDArray]:
-    """The non-structural blocks: K = A[3:, :3], B2 = B[3:], C1 = C[:, :3]."""
+    """The non-structural blocks: A_21 = A[3:, :3], B2 = B[3:], C1 = C[:, :3]."""
     return a[3:, :3], b[3:, :], c[:, :3]
 
 
 def _to_joint(a: NDArray, b: NDArray, c: NDArray) -> tuple[NDArray, NDArray]:
-    """Lower blocks (K_z, B_z) of A and B in joint coordinates, for given printed blocks."""
+    """Lower blocks (A_21, B_2) of A and B in joint coordinates, from the printed ones."""
     k0, b0, c1 = _blocks(a, b, c)
     t1 = c1 / _DEG
-    k = t1 @ np.linalg.solve(t1.T, k0.T).T  # T1 K0 T1^-1
+    k = t1 @ np.linalg.solve(t1.T, k0.T).T  # Pi_1 A~_21 Pi_1^-1
     return k, t1 @ b0
 
 
@@ -103,14 +106,14 @@ def joint_coordinate_transform() -> NDArray[np.float64]:
 
     The published output matrix is ``C = [C1, 0]`` with ``C1`` a full 3 x 3 matrix in
     deg per state unit. Reading ``C1 @ x[:3]`` as the joint angles in degrees, the
-    joint angles in radians are ``theta = T1 @ x[:3]`` with ``T1 = C1 * pi / 180``;
+    joint angles in radians are ``theta = Pi_1 @ x[:3]`` with ``Pi_1 = C1 * pi / 180``;
     the velocity states transform with the same matrix, because ``A``'s upper right
     block is the identity (they are the derivatives of the position states).
 
     Returns
     -------
     ndarray, shape (6, 6)
-        ``T = blockdiag(T1, T1)``, so that ``z = T @ x`` is
+        ``Pi = blockdiag(Pi_1, Pi_1)``, so that ``z = Pi @ x`` is
         ``[theta1, theta2, theta3, theta1_dot, theta2_dot, theta3_dot]`` in rad and
         rad/s. Its second row is ``[1, 0, 0, 0, 0, 0]`` to the printed digits:
         the paper's first state is the second joint angle.
@@ -119,8 +122,8 @@ def joint_coordinate_transform() -> NDArray[np.float64]:
     --------
     >>> import numpy as np
     >>> from deltalib.paper import C, joint_coordinate_transform
-    >>> T = joint_coordinate_transform()
-    >>> bool(np.allclose(C @ np.linalg.inv(T), np.hstack([np.eye(3), np.zeros((3, 3))])
+    >>> Pi = joint_coordinate_transform()
+    >>> bool(np.allclose(C @ np.linalg.inv(Pi), np.hstack([np.eye(3), np.zeros((3, 3))])
     ...                  * 180 / np.pi))
     True
     """
@@ -139,14 +142,15 @@ def paper_model(coordinates: str = "paper") -> ct.StateSpace:
     coordinates : {"paper", "joint"}, default "paper"
         ``"paper"``: A, B, C, D exactly as printed, states ``x1..x6`` (the paper's
         X, whatever they are). ``"joint"``: the same input-output system with the
-        state ``z = T x`` of :func:`joint_coordinate_transform`: the joint angles in
-        rad and their rates in rad/s. Then ``A = [[0, I], [K, 0]]``,
+        state ``z = Pi x`` of :func:`joint_coordinate_transform`: the joint angles in
+        rad and their rates in rad/s. Then ``A = [[0, I], [A_21, 0]]``,
         ``B = [[0], [M^-1]]`` and ``C = (180/pi) [I, 0]`` (outputs stay in degrees).
 
     Returns
     -------
     control.StateSpace
-        Continuous-time system with inputs ``T1, T2, T3`` (joint torques, N m) and
+        Continuous-time system with inputs named ``T1, T2, T3`` as in the paper (the
+        joint torques ``tau_i``, N m) and
         outputs ``phi1_deg, phi2_deg, phi3_deg`` (joint angles in degrees). Its states
         are ``x1..x6`` (paper) or ``theta1..theta3, theta1_dot..theta3_dot`` (joint).
 
@@ -158,9 +162,9 @@ def paper_model(coordinates: str = "paper") -> ct.StateSpace:
     Notes
     -----
     The joint-coordinate matrices are computed block by block:
-    ``A_z = [[0, I], [T1 K0 T1^-1, 0]]``, ``B_z = [[0], [T1 B0]]`` and
-    ``C_z = C1 T1^-1 [I, 0] = (180/pi) [I, 0]`` (exact by construction, so it is set
-    exactly). This equals ``control.similarity_transform(paper_model(), T)`` up to
+    ``A_z = [[0, I], [Pi_1 A~_21 Pi_1^-1, 0]]``, ``B_z = [[0], [Pi_1 B~_2]]`` and
+    ``C_z = C1 Pi_1^-1 [I, 0] = (180/pi) [I, 0]`` (exact by construction, so it is set
+    exactly). This equals ``control.similarity_transform(paper_model(), Pi)`` up to
     floating-point rounding.
     """
     if not isinstance(coordinates, str) or coordinates not in COORDINATES:
@@ -187,17 +191,18 @@ def paper_model(coordinates: str = "paper") -> ct.StateSpace:
 
 
 class MechanicalBlocks(NamedTuple):
-    """The mechanical reading of a linear model ``theta_ddot = K theta + M^-1 tau``.
+    """The mechanical reading of a linear model ``theta_ddot = A_21 theta + M^-1 tau``.
 
     Attributes
     ----------
     M : ndarray, shape (3, 3)
         Inertia matrix ``B2^-1`` in kg m^2 (``B2`` is the lower block of B).
     K : ndarray, shape (3, 3)
-        Lower left block of A, in rad/s^2 per rad (1/s^2).
+        ``A_21``, the lower left block of A, in rad/s^2 per rad (1/s^2).
     G : ndarray, shape (3, 3)
-        Gravity stiffness ``-M K`` in N m/rad: for ``tau = M theta_ddot + Gamma(theta)``
-        linearised at rest, ``G = dGamma/dtheta``. A conservative system has it
+        The gravity stiffness ``Gamma_theta = -M A_21`` in N m/rad: for
+        ``tau = M theta_ddot + Gamma(theta)`` linearised at rest,
+        ``Gamma_theta = dGamma/dtheta``. A conservative system has it
         symmetric; a negative eigenvalue makes the robot fall away from the pose.
     """
 
@@ -213,7 +218,7 @@ def mechanical_blocks(sys: ct.StateSpace, *, atol: float = 1e-9) -> MechanicalBl
     ----------
     sys : control.StateSpace
         A continuous-time model with states ``[theta, theta_dot]`` (3 + 3) and three
-        torque inputs, of the form ``A = [[0, I], [K, 0]]``, ``B = [[0], [B2]]``: for
+        torque inputs, of the form ``A = [[0, I], [A_21, 0]]``, ``B = [[0], [B2]]``: for
         example ``paper_model("joint")`` or the robot linearised by
         :func:`deltalib.linear.linearize`.
     atol : float, default 1e-9
@@ -222,7 +227,7 @@ def mechanical_blocks(sys: ct.StateSpace, *, atol: float = 1e-9) -> MechanicalBl
     Returns
     -------
     MechanicalBlocks
-        ``M = B2^-1``, ``K`` and ``G = -M K``.
+        ``M = B2^-1``, ``K = A_21`` and ``G = Gamma_theta = -M A_21``.
 
     Raises
     ------
@@ -279,7 +284,8 @@ def implied_stiffness() -> NDArray[np.float64]:
     Returns
     -------
     ndarray, shape (3, 3)
-        ``G = -M K`` in joint coordinates, which would be ``dGamma/dtheta`` for a
+        ``Gamma_theta = -M A_21`` in joint coordinates (the field ``G`` of
+        :class:`MechanicalBlocks`), which would be ``dGamma/dtheta`` for a
         mechanical system linearised at rest, and so symmetric. The paper's is not
         symmetric, by far more than its printed digits explain (see
         :func:`rounding_study`).
@@ -288,18 +294,18 @@ def implied_stiffness() -> NDArray[np.float64]:
 
 
 def relative_asymmetry(matrix: ArrayLike) -> float:
-    """How far a square matrix is from symmetric: ``max|S - S^T| / max|S|``.
+    """How far a square matrix ``X`` is from symmetric: ``max|X - X^T| / max|X|``.
 
     Parameters
     ----------
     matrix : array_like, shape (n, n)
-        The matrix S.
+        The matrix ``X``.
 
     Returns
     -------
     float
-        0 for a symmetric matrix; the largest mismatch between ``S[i, j]`` and
-        ``S[j, i]`` relative to the largest entry otherwise.
+        0 for a symmetric matrix; the largest mismatch between ``X[i, j]`` and
+        ``X[j, i]`` relative to the largest entry otherwise.
 
     Raises
     ------
@@ -348,7 +354,7 @@ class RoundingStudy(NamedTuple):
     inertia : float
         ``relative_asymmetry(M)`` of the printed numbers.
     stiffness : float
-        ``relative_asymmetry(G)`` of the printed numbers.
+        ``relative_asymmetry(Gamma_theta)`` of the printed numbers.
     inertia_range : tuple of float
         (min, max) of the inertia asymmetry over the perturbed copies.
     stiffness_range : tuple of float
@@ -362,7 +368,7 @@ class RoundingStudy(NamedTuple):
 
 
 def rounding_study(n: int = 2000, seed: int | None = 0) -> RoundingStudy:
-    """Could the printed digits explain the asymmetry of M and G?
+    """Could the printed digits explain the asymmetry of M and Gamma_theta?
 
     Perturbs every printed entry of A, B and C independently and uniformly within
     half a unit of its last printed digit (:func:`printed_resolution`), ``n`` times,

@@ -43,9 +43,9 @@ DT = 0.05
 HORIZON = 10
 #: Control horizon m (moves), the Toolbox default.
 CONTROL_HORIZON = 2
-#: Torque limit ``abs(T_i) <= TORQUE_LIMIT`` in N m.
+#: Torque limit ``abs(tau_i) <= TORQUE_LIMIT`` in N m.
 TORQUE_LIMIT = 2.5
-#: Torque rate limit ``abs(T_i(k) - T_i(k-1)) <= TORQUE_RATE_LIMIT`` in N m per sample.
+#: Torque rate limit ``abs(tau_i(k) - tau_i(k-1)) <= TORQUE_RATE_LIMIT`` in N m per sample.
 TORQUE_RATE_LIMIT = 1.5
 #: A constant unmodelled input disturbance for the tests, in N m (a few tenths).
 DISTURBANCE = np.array([0.3, -0.2, 0.25])
@@ -132,8 +132,8 @@ def controller(**overrides: Any) -> LinearMPC:
       hundredths of a degree take more than 2 s, too slow for Figure 6's changes.
     * **Weights**: the Toolbox defaults, output 1 (per deg), rate 0.1 (per N m),
       input 0.
-    * **Torque limits** ``|T| <= 2.5 N m`` (:data:`TORQUE_LIMIT`) and
-      ``|T(k) - T(k-1)| <= 1.5 N m`` per sample, i.e. 30 N m/s
+    * **Torque limits** ``|tau_i| <= 2.5 N m`` (:data:`TORQUE_LIMIT`) and
+      ``|tau_i(k) - tau_i(k-1)| <= 1.5 N m`` per sample, i.e. 30 N m/s
       (:data:`TORQUE_RATE_LIMIT`). The paper gives no actuator data. In this model
       holding the scenarios' poses needs at most 0.15 N m and the test disturbance is
       0.3 N m, so 2.5 N m is ample for holding; without limits the 20 deg steps of Figure 5 ask
@@ -141,7 +141,7 @@ def controller(**overrides: Any) -> LinearMPC:
       limit binds for a few samples at each large step (Figures 5 and 6) and shapes
       the start of the response; the torque never exceeds 1.9 N m.
     * **Disturbance model** ``"input"``: one integrator per joint torque (equation
-      (16) with ``B_d = B_U``, (17) with ``Z = V = L = I``), instead of the Toolbox's
+      (16) with ``B_d = B_U``, (17) with ``A_bar = B_bar = C_bar = I``), instead of the Toolbox's
       default output integrators (``disturbance_model="output"``). With output
       integrators the estimate of a constant torque disturbance converges with time
       constants of about 20 s (estimator poles at ``|z| = 0.9975``: the model's
