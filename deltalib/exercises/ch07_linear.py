@@ -2,8 +2,8 @@
 
 * :func:`check_operating_torque`: a function giving the torque that holds a pose, by
   virtual work;
-* :func:`check_state_matrix`: the linearised state matrix ``A = [[0, I], [K, 0]]``
-  with ``K = -M^{-1} dGamma/dtheta``;
+* :func:`check_state_matrix`: the linearised state matrix ``A = [[0, I], [A_21, 0]]``
+  with ``A_21 = -M^{-1} Gamma_theta``, ``Gamma_theta = dGamma/dtheta``;
 * :func:`check_pole_pattern_choice`: a conceptual choice, the poles of the linear model
   at a pose where the gravity stiffness has one negative eigenvalue;
 * :func:`check_error_growth`: a prediction, how much the linearisation error grows
@@ -174,8 +174,9 @@ def check_state_matrix(func: Callable[[DeltaRobot, np.ndarray], Any],
                        robot: DeltaRobot | None = None, hint: int = 1) -> bool:
     """Check a student's linearised state matrix ``A`` at rest.
 
-    ``func(robot, theta0)`` must return the 6 x 6 matrix ``A = [[0, I], [K, 0]]`` with
-    ``K = -M(theta0)^{-1} dGamma/dtheta(theta0)`` (``dGamma/dtheta`` may be computed
+    ``func(robot, theta0)`` must return the 6 x 6 matrix ``A = [[0, I], [A_21, 0]]`` with
+    ``A_21 = -M(theta0)^{-1} Gamma_theta`` (the gravity stiffness
+    ``Gamma_theta = dGamma/dtheta(theta0)`` may be computed
     by finite differences of :func:`deltalib.dynamics.gravity_torque`). It is
     compared with :func:`deltalib.linear.linearize` at a few poses, to 1e-5 relative.
 

@@ -156,14 +156,15 @@ def _lqr_cases() -> tuple[tuple[str, ct.StateSpace, float, NDArray, NDArray], ..
 def check_dlqr_gain(func: Any, hint: int = 1) -> bool:
     """Check a function that computes the discrete LQR gain of a continuous model.
 
-    The gain minimises ``sum x_k' Q x_k + u_k' R u_k`` for ``sys`` sampled with a
+    The gain minimises ``sum x_k' Q_x x_k + u_k' Q_u u_k`` for ``sys`` sampled with a
     zero-order hold every ``dt`` seconds, with the feedback ``u = -K x``
     (python-control's sign convention).
 
     Parameters
     ----------
     func : callable
-        ``func(sys, dt, Q, R) -> K`` with K of shape (nu, nx). Tried on the paper's model
+        ``func(sys, dt, Q, R) -> K`` with K of shape (nu, nx), ``Q = Q_x`` and ``R = Q_u``
+        (python-control's names). Tried on the paper's model
         in joint coordinates and on ours, with two sets of weights and three sample
         times.
     hint : int, default 1

@@ -129,7 +129,7 @@ def check_prediction_matrices(func: Callable[..., Any], hint: int = 1) -> bool:
                         f"y(k+{i + 1}))", sx_hint)
         if not close(th, ref.Theta, rtol=1e-6, atol=1e-6):
             G = ref.G
-            # the most frequent slips: the input matrix G itself (moves = inputs), and
+            # the most frequent slips: the input-to-output matrix ref.G itself (moves = inputs), and
             # blocking without holding the inputs after the m moves
             if m < p and close(th, G[:, :m * nu], rtol=1e-6, atol=1e-6):
                 return fail(f"Theta {at} maps inputs, not moves: each of your columns is "
@@ -150,12 +150,13 @@ def check_prediction_matrices(func: Callable[..., Any], hint: int = 1) -> bool:
 
 
 def unconstrained_gain(mpc: LinearMPC) -> NDArray[np.float64]:
-    """The gain of the first move of ``mpc`` without limits: ``du(k) = K (R - free)``.
+    """The gain of the first move of ``mpc`` without limits: ``du(k) = K (Y_r - free)``.
 
     Without limits (and with ``input_weight = 0`` and no terminal cost) the QP is the
-    least-squares problem ``min ||W_y (F + Theta dU)||^2 + ||W_du dU||^2`` with the
-    free response error ``F = Sx x + Su u(k-1) - R``; its normal equations give
-    ``dU = (Theta^T Q_y Theta + Q_du)^-1 Theta^T Q_y (R - Sx x - Su u(k-1))``,
+    least-squares problem ``min ||W_y (E + Theta dU)||^2 + ||W_du dU||^2`` with the
+    free response error ``E = Sx x + Su u(k-1) - Y_r`` (``Y_r`` the stacked
+    reference); its normal equations give
+    ``dU = (Theta^T Q_y Theta + Q_du)^-1 Theta^T Q_y (Y_r - Sx x - Su u(k-1))``,
     ``Q = W^2``. ``K`` is the first ``nu`` rows.
 
     Parameters
@@ -199,7 +200,7 @@ def check_unconstrained_gain(func: Callable[..., Any], hint: int = 1) -> bool:
     func : callable
         ``func(mpc)`` for a :class:`~deltalib.mpc.LinearMPC` (no limits, no input
         weight, no terminal cost), returning ``K`` of shape ``(nu, p ny)`` with
-        ``du(k) = K (R - Sx x_hat - Su u(k-1))``.
+        ``du(k) = K (Y_r - Sx x_hat - Su u(k-1))``.
     hint : int, default 1
         1 for a short hint, 2 for a more detailed one.
 

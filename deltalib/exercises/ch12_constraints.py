@@ -327,7 +327,8 @@ def check_output_offset(func: Callable[..., Any], hint: int = 1) -> bool:
 
     With ``disturbance_model="output"`` a controller explains a constant torque
     disturbance ``w`` on its plant as a constant offset of the outputs. Once everything
-    has settled that offset is ``G(1) w``, the DC gain of the model times ``w``. The
+    has settled that offset is ``G(0) w``, the DC gain of the (continuous) model times
+    ``w`` (``G(1)`` of the sampled one). The
     check calls ``func`` on the paper's model with two torques and on two made-up
     models, so a number copied from a run does not pass.
 

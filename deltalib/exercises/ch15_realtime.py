@@ -35,7 +35,7 @@ __all__ = [
 
 
 def linear_term_flops(p: int, m: int, nx: int, nu: int, ny: int) -> int:
-    """Flops of ``f = Fx x + Fu u(k-1) + Fr vec(R)`` (the reference answer).
+    """Flops of ``f = Fx x + Fu u(k-1) + Fr vec(Y_r)`` (the reference answer).
 
     ``Fx`` is (m nu, nx), ``Fu`` (m nu, nu) and ``Fr`` (m nu, p ny); an (a, b)
     matrix-vector product costs ``a b`` multiplications and ``a (b - 1)`` additions, and
@@ -99,7 +99,7 @@ def check_flop_count(func: Callable[..., Any], hint: int = 1) -> bool:
     ----------
     func : callable
         The student's function returning the number of floating-point operations of
-        ``f = Fx x + Fu u(k-1) + Fr vec(R)``.
+        ``f = Fx x + Fu u(k-1) + Fr vec(Y_r)``.
     hint : int, optional
         1 (default) for a short hint, 2 for a detailed one.
 

@@ -135,7 +135,7 @@ def check_first_move(func: Callable[..., Any], hint: int = 1) -> bool:
 
 # ------------------------------------------------------------------ disk margin
 def _disk_cases() -> list[tuple[str, NDArray[np.complex128]]]:
-    """(description, L(j omega) samples) of the loops the disk-margin check uses."""
+    """(description, L_loop(j omega) samples) of the loops the disk-margin check uses."""
     w = np.geomspace(1e-3, 1e3, 4000)
     s = 1j * w
     return [
@@ -153,7 +153,8 @@ def _disk_ref(Lw: NDArray[np.complex128]) -> float:
 def check_disk_margin(func: Callable[..., Any], hint: int = 1) -> bool:
     """Check ``func(L_values) -> alpha``, the symmetric disk margin of a SISO loop.
 
-    ``alpha = 1 / max |S - 1/2|`` with ``S = 1 / (1 + L)`` over the samples
+    ``alpha = 1 / max |S - 1/2|`` with ``S = 1 / (1 + L_loop)`` over the samples
+    ``L_values`` of the loop ``L_loop(j omega)``
     (Seiler, Packard & Gahinet, 2020), on three stable loops.
 
     Parameters

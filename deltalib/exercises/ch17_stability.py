@@ -99,20 +99,22 @@ def check_guarantee_choice(answer: Any, hint: int = 1) -> bool:
 
 # ------------------------------------------------------------------ invariance
 def is_invariant(A: Any, G: Any, g: Any, tol: float = 1e-9) -> bool:
-    """The reference answer: ``max G_i A x`` over ``{G x <= g}`` is ``<= g_i`` for all i.
+    """The reference answer: ``max Psi_i A x`` over ``{Psi x <= psi}`` is ``<= psi_i`` for all i.
 
     Parameters
     ----------
     A : array_like, shape (n, n)
     G : array_like, shape (m, n)
+        ``Psi``, the rows of the polyhedron.
     g : array_like, shape (m,)
+        ``psi``, its right-hand sides.
     tol : float
-        Tolerance relative to ``max(1, |g_i|)``.
+        Tolerance relative to ``max(1, |psi_i|)``.
 
     Returns
     -------
     bool
-        True if ``{x : G x <= g}`` (bounded) is positively invariant under ``x+ = A x``.
+        True if ``{x : Psi x <= psi}`` (bounded) is positively invariant under ``x+ = A x``.
     """
     A, G, g = (np.asarray(M, dtype=float) for M in (A, G, g))
     for i in range(G.shape[0]):
@@ -142,7 +144,9 @@ def _invariance_cases() -> list[tuple[str, NDArray, NDArray, NDArray]]:
 
 
 def check_is_invariant(func: Callable[..., Any], hint: int = 1) -> bool:
-    """Check ``func(A, G, g) -> bool``: is ``{x : G x <= g}`` invariant under ``x+ = A x``?
+    """Check ``func(A, G, g) -> bool``: is ``{x : Psi x <= psi}`` invariant under ``x+ = A x``?
+
+    ``G`` and ``g`` hold ``Psi`` and ``psi``.
 
     Six cases, three invariant and three not (see :func:`is_invariant`); two of the
     three that are not have a stable ``A``.

@@ -1,7 +1,7 @@
 """Checks for the exercises of chapter 18 (The estimator from scratch).
 
 * :func:`check_kalman_gains`: a function that iterates the filter Riccati recursion
-  to its steady state and returns ``(P, M, L)``;
+  to its steady state and returns ``(P, M, L)``, i.e. ``Sigma^-``, ``K_f`` and ``K_pr``;
 * :func:`check_output_model_choice`: a conceptual choice, why the output disturbance
   model is slow on this robot (feedback on each option);
 * :func:`check_offset_free_condition`: a function that tests the rank condition under
@@ -66,7 +66,7 @@ def _paper_discrete() -> tuple[NDArray, NDArray, NDArray]:
 
 
 def _filter_cases() -> list[tuple[str, NDArray, NDArray, NDArray, NDArray]]:
-    """(description, A, C, W, R) of the systems the gain check uses."""
+    """(description, A, C, W, R) of the systems the gain check uses (``R`` is ``Sigma_v``)."""
     rng = np.random.default_rng(18)
     A2 = rng.normal(size=(3, 3))
     A2 *= 1.1 / np.abs(np.linalg.eigvals(A2)).max()
@@ -86,9 +86,10 @@ def _filter_cases() -> list[tuple[str, NDArray, NDArray, NDArray, NDArray]]:
 def check_kalman_gains(func: Callable[..., Any], hint: int = 1) -> bool:
     """Check ``func(A, C, W, R) -> (P, M, L)``, the steady-state Kalman filter.
 
-    ``W = G Q G^T`` is the process-noise covariance of the state and ``R`` that of the
-    measurements. ``P`` is the steady-state prior covariance (of ``x(k|k-1)``), ``M``
-    the measurement-update gain and ``L = A M`` the predictor gain. They are compared
+    ``W = B_w Sigma_w B_w^T`` is the process-noise covariance of the state and
+    ``R = Sigma_v`` that of the measurements. ``P`` is the steady-state prior covariance
+    ``Sigma^-`` (of ``x(k|k-1)``), ``M`` the measurement-update gain ``K_f`` and ``L``
+    the predictor gain ``K_pr = A K_f``. They are compared
     with :class:`~deltalib.mpc.KalmanFilter` (relative tolerance 1e-6) on three
     systems, one of them the paper's model.
 

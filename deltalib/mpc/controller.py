@@ -478,7 +478,7 @@ class LinearMPC:
         name is a ValueError that lists the valid ones.
     condensing : {"auto", "plain", "prestabilised"}, default "auto"
         The variables of the QP (see :mod:`deltalib.mpc.formulation`): the moves
-        (``"plain"``), or corrections ``v`` of ``du = -K xi + v`` around the LQR law of
+        (``"plain"``), or corrections ``chi`` of ``du = -K xi + chi`` around the LQR law of
         the same cost (``"prestabilised"``), whose prediction uses the powers of the
         stable ``A - B K`` and stays well conditioned at any horizon. Same optimum.
         ``"auto"``: pre-stabilised when every move is free (``control_horizon ==
@@ -514,8 +514,8 @@ class LinearMPC:
     condensing : {"plain", "prestabilised"}
         The form of ``qp`` that was built (``"auto"`` resolved).
     hessian : ndarray
-        The QP Hessian ``H`` of ``0.5 z^T H z + f^T z`` over ``z = [V; epsilon]``
-        (``V = dU`` with plain condensing).
+        The QP Hessian ``H`` of ``0.5 z^T H z + f^T z`` over ``z = [chi; epsilon]``
+        (the stacked corrections ``chi``; ``chi = dU`` with plain condensing).
     last_solution : MPCSolution or None
         The plan of the last :meth:`step`.
 

@@ -18,12 +18,13 @@ Chapter 10 derives these pieces in this order:
 ``|lambda_max|^i``, and the condensed Hessian loses its conditioning with the horizon
 (about 1e9 at p = 20 and 1e12 at p = 40 for the paper's model): the solver's answer
 drifts from the optimum and, at long horizons, the QP cannot be solved at all. Writing
-each move as ``du(k+i) = -K xi(k+i) + v(k+i)``, with ``K`` the LQR gain of the same cost
-(so that ``A - B K`` is stable) and the new variables ``v``, predicts with the powers of
-the *stable* closed-loop matrix instead. The map between ``dU`` and ``V`` is invertible
+each move as ``du(k+i) = -K xi(k+i) + chi(k+i)``, with ``K`` the LQR gain of the same
+cost (so that ``A - B K`` is stable) and the new variables ``chi``, predicts with the
+powers of the *stable* closed-loop matrix instead. The map between ``dU`` and the
+stacked ``chi`` is invertible
 (triangular with unit diagonal), so the optimum is the same QP's; only its numbers are
 better conditioned (Rossiter, Kouvaritakis & Rice, 1998). ``condensing="plain"`` gives
-the textbook form (``K = 0``, ``v = du``).
+the textbook form (``K = 0``, ``chi = du``).
 """
 
 from __future__ import annotations
@@ -72,7 +73,8 @@ class PredictionMatrices:
     Iu : ndarray, shape (p nu, nu)
         ``I_bar``, ``U`` per unit of ``u(k-1)`` (stacked identities).
     G : ndarray, shape (p ny, p nu)
-        ``Y = Sx x + G U``.
+        ``Y = Sx x + G U``: the lower block-triangular matrix of the Markov parameters
+        ``C A^j B`` (the model's sampled impulse response over the horizon).
     Ap : ndarray, shape (nx, nx)
         The terminal state ``x(k+p|k) = Ap x + Bp U``.
     Bp : ndarray, shape (nx, p nu)
@@ -407,7 +409,7 @@ class LiftedPrediction:
 
     ``X0 = [x(k|k); u(k-1)]`` (augmented estimate and last input, deviations from the
     nominal point) and ``z`` the free variables (the moves ``dU`` when ``K = 0``, the
-    corrections ``V`` of ``du = -K xi + v`` otherwise). Each pair ``(*_x, *_z)`` gives
+    corrections ``chi`` of ``du = -K xi + chi`` otherwise). Each pair ``(*_x, *_z)`` gives
     ``quantity = *_x @ X0 + *_z @ z``.
 
     Attributes
@@ -494,7 +496,7 @@ def lifted_prediction(model: AugmentedModel, horizon: int, control_horizon: int,
 class CondensedQP:
     """The MPC's QP ``min 0.5 z^T H z + f^T z`` s.t. ``lower <= A_con z <= upper``.
 
-    ``z = [V; eps]`` (the free variables of :class:`LiftedPrediction`, then the slack
+    ``z = [chi; eps]`` (the free variables of :class:`LiftedPrediction`, then the slack
     when there are soft output limits). The linear term and the bounds are affine in
     ``s = [X0; Y_r; 1]`` (``X0 = [x(k|k); u(k-1)]``, ``Y_r`` the reference rows, all
     deviations from the nominal point): ``f = F @ s`` and ``lower = L @ s``,
