@@ -591,13 +591,14 @@ def project_2d(
     r"""The projection of the polytope ``{x : Psi x <= psi}`` onto two coordinates.
 
     The shadow :math:`\{(x_{d_1}, x_{d_2}) : \Psi x \le \psi\}` is a convex polygon. It is
-    found exactly from support points: the linear program :math:`\max_x w^T P x` over the
-    set (``P`` picks ``dims``) gives a vertex of the shadow in direction ``w``. Starting
-    from the four axis directions, each edge of the current polygon is tested with its
-    outward normal; if the support point lies beyond the edge it becomes a new vertex
-    between the edge's ends, otherwise the edge is a true edge of the shadow. This ends
-    after one linear program per vertex and one per edge. Unlike :func:`slice_2d`, the
-    projection of an invariant set contains the projections of all its trajectories.
+    found exactly from support points: the linear program :math:`\max_x w^\top E_d x` over
+    the set (``E_d``, the code's ``P``, picks ``dims``) gives a vertex of the shadow in
+    direction ``w``. Starting from the four axis directions, each edge of the current
+    polygon is tested with its outward normal; if the support point lies beyond the edge it
+    becomes a new vertex between the edge's ends, otherwise the edge is a true edge of the
+    shadow. This ends after one linear program per vertex and one per edge. Unlike
+    :func:`slice_2d`, the projection of an invariant set contains the projections of all its
+    trajectories.
 
     Parameters
     ----------
