@@ -427,6 +427,17 @@ def test_alt_text_is_the_captions_first_sentence():
     assert alt_text("") == ""
 
 
+def test_grouped_attributes_become_one_field_per_name():
+    split = _bookfixes().split_grouped_fields
+    lines = [":ivar A, B, C: The model (B has shape", "             (n, 0)).",
+             ":vartype A, B, C: ndarray", ":ivar gain: The gain."]
+    out = split(lines)
+    assert out[:2] == [":ivar A: The model (B has shape", "             (n, 0))."]
+    assert ":ivar C: The model (B has shape" in out and ":vartype B: ndarray" in out
+    assert out[-1] == ":ivar gain: The gain." and len(out) == 3 * 2 + 3 + 1
+    assert split(out) == out
+
+
 def test_accessible_body_mends_animation_and_citation_markup():
     fix = _bookfixes().accessible_body
     body = ('<img id="_anim_imgab12" src="x.png"><input id="_anim_sliderab12" type="range">'

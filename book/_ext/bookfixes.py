@@ -206,6 +206,49 @@ def _executed_notebook_button(app, pagename, templatename, context, doctree):
         })
 
 
+_GROUPED_FIELD = re.compile(r"^(\s*):(ivar|vartype) (\w+(?:, \w+)+):(.*)$")
+
+
+def split_grouped_fields(lines: list[str]) -> list[str]:
+    """One ``:ivar:``/``:vartype:`` field per name, for numpydoc's grouped attributes.
+
+    napoleon turns ``A, B, C : ndarray`` in an Attributes section into ``:ivar A, B, C:``,
+    which Sphinx reads as the name ``C`` with the type ``A, B,``; each name gets its own
+    field here, with the same description and type (parameters are split by napoleon
+    itself).
+
+    Parameters
+    ----------
+    lines : list of str
+        A docstring's lines after napoleon.
+
+    Returns
+    -------
+    list of str
+    """
+    out: list[str] = []
+    i = 0
+    while i < len(lines):
+        match = _GROUPED_FIELD.match(lines[i])
+        if not match:
+            out.append(lines[i])
+            i += 1
+            continue
+        indent, kind, names, rest = match.groups()
+        j = i + 1
+        while j < len(lines) and lines[j].startswith(indent + " ") and lines[j].strip():
+            j += 1
+        for name in names.split(", "):
+            out.append(f"{indent}:{kind} {name}:{rest}")
+            out.extend(lines[i + 1:j])
+        i = j
+    return out
+
+
+def _split_grouped_fields(app, what, name, obj, options, lines):
+    lines[:] = split_grouped_fields(lines)
+
+
 _ANIM_IMG = re.compile(r'<img id="_anim_img(\w+)"(?![^>]*\balt=)')
 _ANIM_SLIDER = re.compile(r'<input id="_anim_slider(\w+)"(?![^>]*\baria-label=)')
 
@@ -241,6 +284,8 @@ def setup(app):
     app.add_css_file("book.css")
     app.connect("doctree-resolved", _caption_alt_text)
     app.connect("doctree-resolved", _figure_sizes)
+    # after napoleon (priority 500) has turned the numpydoc sections into fields
+    app.connect("autodoc-process-docstring", _split_grouped_fields, priority=600)
     app.connect("html-page-context", _drop_thebe, priority=900)
     app.connect("html-page-context", _mend_body)
     # after sphinx-book-theme's header buttons (priority 501)
