@@ -512,6 +512,17 @@ def _raise_if_no_intersection(robot, th, excess, sin2, single) -> None:
         return
     k = int(np.argwhere(bad)[0][0])
     if collinear[k]:
+        c = sphere_centres(robot, th[k:k + 1])[0]
+        gaps = [(float(np.linalg.norm(c[i] - c[j])), i, j) for i, j in ((0, 1), (0, 2), (1, 2))]
+        gap, i, j = min(gaps)
+        if gap < 1e-9 * max(robot.forearm, 1.0):  # two spheres are one: a circle of poses
+            raise UnreachableError(
+                f"{_where(single, k)}at theta = {_fmt(np.degrees(th[k]), 2)} deg the sphere "
+                f"centres of arms {i + 1} and {j + 1} coincide, so the forearms leave the "
+                "platform free on a circle (a singular pose): no unique platform position "
+                "exists for these angles",
+                index=k,
+            )
         raise UnreachableError(
             f"{_where(single, k)}at theta = {_fmt(np.degrees(th[k]), 2)} deg the three "
             "elbows (shifted by the platform radius) lie on one line, so the forearms "

@@ -392,3 +392,13 @@ def test_stretched_arms_have_an_infinite_condition_number():
     m = singularity_measures(robot, np.array([t, t, t]))
     assert m["serial"] == pytest.approx(0.0, abs=1e-9)
     assert m["condition"] == np.inf
+
+
+def test_coinciding_sphere_centres_are_a_circle_of_poses_not_a_line():
+    """Two arms whose sphere centres coincide leave the platform free on a circle: the
+    error says so (three distinct centres on a line would have no common point)."""
+    robot = DeltaRobot()
+    t = np.arccos(-(robot.base_radius - robot.platform_radius) / robot.upper_arm)
+    for theta in ([t, t, 0.3], [[0.0, 0.0, 0.0], [0.3, t, t]]):
+        with pytest.raises(dl.UnreachableError, match="coincide.*circle"):
+            fk(robot, np.array(theta))
