@@ -399,6 +399,6 @@ def test_coinciding_sphere_centres_are_a_circle_of_poses_not_a_line():
     error says so (three distinct centres on a line would have no common point)."""
     robot = DeltaRobot()
     t = np.arccos(-(robot.base_radius - robot.platform_radius) / robot.upper_arm)
-    for theta in ([t, t, 0.3], [[0.0, 0.0, 0.0], [0.3, t, t]]):
+    for theta in ([t, t, 0.3], [[0.0, 0.0, 0.0], [t, t, -0.2]]):
         with pytest.raises(dl.UnreachableError, match="coincide.*circle"):
             fk(robot, np.array(theta))
