@@ -275,8 +275,8 @@ def choice_letter(answer: Any, options: dict[str, str]) -> str | None:
 def grade_choice(answer: Any, options: dict[str, str], correct: str,
                  feedback: dict[str, tuple[str, str]], *, hint: Any = 1,
                  success: str, name: str = "my_choice",
-                 first_hint: str = "reread the options and the section they refer to"
-                 ) -> bool:
+                 first_hint: str = "reread the options and the section they refer to",
+                 wrong: str = "({letter}) is not it: {why}") -> bool:
     """Grade a multiple-choice answer, with feedback on each wrong option.
 
     The one shape of the book's conceptual questions: the student sets ``name`` to a
@@ -305,6 +305,8 @@ def grade_choice(answer: Any, options: dict[str, str], correct: str,
         The variable the student sets, named in the messages.
     first_hint : str, optional
         The first-tier hint printed under a wrong option.
+    wrong : str, optional
+        The message for a wrong option, formatted with ``letter`` and ``why``.
 
     Returns
     -------
@@ -317,10 +319,10 @@ def grade_choice(answer: Any, options: dict[str, str], correct: str,
         If ``correct`` is not an option or a wrong option has no feedback (a bug in
         the check, not in the student's answer).
     """
-    wrong = set(options) - {correct}
-    if correct not in options or wrong - set(feedback):
+    others = set(options) - {correct}
+    if correct not in options or others - set(feedback):
         raise ValueError(f"grade_choice: correct={correct!r} must be an option and every "
-                         f"other option needs feedback (missing {sorted(wrong - set(feedback))})")
+                         f"other option needs feedback (missing {sorted(others - set(feedback))})")
     letter = choice_letter(answer, options)
     letters = ", ".join(options)
     if letter is None:
@@ -328,7 +330,7 @@ def grade_choice(answer: Any, options: dict[str, str], correct: str,
                     f'set {name} = "a" (or another letter: {letters})')
     if letter != correct:
         why, more = feedback[letter]
-        return fail(f"({letter}) is not it: {why}", more if hint == 2 else first_hint)
+        return fail(wrong.format(letter=letter, why=why), more if hint == 2 else first_hint)
     return succeed(success)
 
 

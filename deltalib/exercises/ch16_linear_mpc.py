@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ._common import call_student, choice_letter, fail, succeed, tiered_hint
+from ._common import call_student, fail, grade_choice, succeed, tiered_hint
 
 __all__ = [
     "SHORT_HORIZON_OPTIONS",
@@ -297,17 +297,12 @@ def check_short_horizon_choice(answer: Any, hint: int = 1) -> bool:
     bool
         True for the right letter.
     """
-    letter = choice_letter(answer, SHORT_HORIZON_OPTIONS)
-    if letter is None:
-        return fail(f"my_choice should be one of the letters "
-                    f"{', '.join(SHORT_HORIZON_OPTIONS)}, got {answer!r:.40}",
-                    'set my_choice = "a" (or b, c, d)')
-    if letter in _CHOICE_FEEDBACK:
-        why, more = _CHOICE_FEEDBACK[letter]
-        return fail(f"({letter}) is not it: {why}", more if hint == 2 else
-                    "think about what the finite-horizon cost counts")
-    return succeed("a one-sample cost does not see the fall; the terminal cost restores "
-                   "the infinite-horizon cost, a Lyapunov function of the loop.")
+    return grade_choice(
+        answer, SHORT_HORIZON_OPTIONS, "c", _CHOICE_FEEDBACK, hint=hint, name="my_choice",
+        first_hint="think about what the finite-horizon cost counts",
+        wrong="({letter}) is not it: {why}",
+        success=("a one-sample cost does not see the fall; the terminal cost restores the "
+                 "infinite-horizon cost, a Lyapunov function of the loop."))
 
 
 # ------------------------------------------------------------------ delay margin

@@ -26,7 +26,7 @@ from numpy.typing import NDArray
 from scipy.optimize import linprog
 
 from ..mpc.terminal_set import maximal_admissible_set
-from ._common import call_student, choice_letter, fail, succeed, tiered_hint
+from ._common import call_student, fail, grade_choice, succeed, tiered_hint
 
 __all__ = [
     "GUARANTEE_OPTIONS",
@@ -84,17 +84,12 @@ def check_guarantee_choice(answer: Any, hint: int = 1) -> bool:
     bool
         True for the right option.
     """
-    letter = choice_letter(answer, GUARANTEE_OPTIONS)
-    if letter is None:
-        return fail(f"answer with one of the letters {sorted(GUARANTEE_OPTIONS)}, got "
-                    f"{answer!r:.40}", "for example my_choice = \"a\"")
-    if letter in _GUARANTEE_FEEDBACK:
-        why, more = _GUARANTEE_FEEDBACK[letter]
-        return fail(f"option {letter!r} does not hold: {why}", tiered_hint((
-            "the argument is about the nominal model and starts from a feasible QP", more),
-            hint))
-    return succeed("recursive feasibility and convergence, for the nominal model, from "
-                   "every state where the first QP is feasible: nothing more.")
+    return grade_choice(
+        answer, GUARANTEE_OPTIONS, "b", _GUARANTEE_FEEDBACK, hint=hint, name="my_choice",
+        first_hint="the argument is about the nominal model and starts from a feasible QP",
+        wrong="option {letter!r} does not hold: {why}",
+        success=("recursive feasibility and convergence, for the nominal model, from every "
+                 "state where the first QP is feasible: nothing more."))
 
 
 # ------------------------------------------------------------------ invariance
@@ -366,14 +361,9 @@ def check_horizon_prediction(answer: Any, hint: int = 1) -> bool:
     bool
         True for the right option.
     """
-    letter = choice_letter(answer, HORIZON_OPTIONS)
-    if letter is None:
-        return fail(f"answer with one of the letters {sorted(HORIZON_OPTIONS)}, got "
-                    f"{answer!r:.40}", "for example my_prediction = \"a\"")
-    if letter in _HORIZON_FEEDBACK:
-        why, more = _HORIZON_FEEDBACK[letter]
-        return fail(f"option {letter!r} does not hold: {why}",
-                    tiered_hint(("think of a plan of p + 1 steps built from one of p steps", more),
-                          hint))
-    return succeed("the feasible sets are nested: a plan of p steps plus one LQR step is a "
-                   "plan of p + 1 steps, so the region can only grow with the horizon.")
+    return grade_choice(
+        answer, HORIZON_OPTIONS, "a", _HORIZON_FEEDBACK, hint=hint, name="my_prediction",
+        first_hint="think of a plan of p + 1 steps built from one of p steps",
+        wrong="option {letter!r} does not hold: {why}",
+        success=("the feasible sets are nested: a plan of p steps plus one LQR step is a "
+                 "plan of p + 1 steps, so the region can only grow with the horizon."))

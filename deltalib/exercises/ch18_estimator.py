@@ -27,7 +27,7 @@ from numpy.typing import NDArray
 
 from ..mpc import KalmanFilter
 from ..paper import paper_model
-from ._common import call_student, choice_letter, fail, succeed, tiered_hint
+from ._common import call_student, fail, grade_choice, succeed, tiered_hint
 
 __all__ = [
     "OUTPUT_MODEL_OPTIONS",
@@ -204,18 +204,14 @@ def check_output_model_choice(answer: Any, hint: int = 1) -> bool:
     bool
         True for the right option.
     """
-    letter = choice_letter(answer, OUTPUT_MODEL_OPTIONS)
-    if letter is None:
-        return fail(f"answer with one of the letters {sorted(OUTPUT_MODEL_OPTIONS)}, got "
-                    f"{answer!r:.40}", "for example my_choice = \"a\"")
-    if letter in _CHOICE_FEEDBACK:
-        why, more = _CHOICE_FEEDBACK[letter]
-        return fail(f"option {letter!r} does not hold: {why}", tiered_hint((
-            "the filter can be designed, and its slowest poles sit near the plant's own "
-            "modes near z = 1", more), hint))
-    return succeed("the output offset is observable, but only just: the PBH matrix at "
-                   "z = 1 is nearly rank deficient, and the filter's poles stay near the "
-                   "plant's slow modes.")
+    return grade_choice(
+        answer, OUTPUT_MODEL_OPTIONS, "b", _CHOICE_FEEDBACK, hint=hint, name="my_choice",
+        first_hint=("the filter can be designed, and its slowest poles sit near the plant's own "
+                    "modes near z = 1"),
+        wrong="option {letter!r} does not hold: {why}",
+        success=("the output offset is observable, but only just: the PBH matrix at z = 1 is "
+                 "nearly rank deficient, and the filter's poles stay near the plant's slow "
+                 "modes."))
 
 
 # ------------------------------------------------------------------ rank condition
