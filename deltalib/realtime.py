@@ -65,6 +65,7 @@ from .robot import DeltaRobot
 from .robot_mpc import robot_controller
 from .simulation import simulate
 from .trajectory import joint_reference, pick_and_place
+from .validation import _F64
 
 __all__ = [
     "CLARABEL_OPTIONS", "HORIZON", "TORQUE_LIMIT", "BareQP", "CvxpyParameterProblem",
@@ -626,8 +627,6 @@ class ReadableMPC:
         self.u_prev = u
         return u + c.u_nominal
 
-
-_F64 = np.dtype(np.float64)  # (as LinearMPC's fast path checks the type)
 
 
 def step_stages(horizon: int = HORIZON, n_steps: int = 120, repeats: int = 50) -> dict:

@@ -64,7 +64,7 @@ from .mpc import (
 from .robot import DeltaRobot
 from .simulation import StepLog
 from .trajectory import CartesianPath, joint_reference
-from .validation import as_finite_array, positive_float, positive_int
+from .validation import as_finite_array, plainly_finite, positive_float, positive_int
 
 __all__ = [
     "KINDS",
@@ -104,9 +104,6 @@ MPC_DEFAULTS: dict[str, Any] = {
     "backend": "qp",
 }
 _REFERENCE_TORQUE = 10.0  # N m: the torque limit MPC_DEFAULTS are written for
-
-
-_F64 = np.dtype(np.float64)  # the steps' cheap type checks compare to it
 
 
 def mpc_defaults(torque_limit: float) -> dict[str, Any]:
@@ -790,10 +787,8 @@ class RobotMPC:
         return self._ltv.linearizations if self._ltv is not None else 1
 
     def _preview(self, r: ArrayLike) -> NDArray[np.float64]:
-        if type(r) is np.ndarray and r.dtype is _F64 and r.shape == (self.horizon, 3):
-            flat = r.reshape(-1)
-            if math.isfinite(flat.dot(flat)):  # a full preview, checked fast
-                return r
+        if plainly_finite(r, (self.horizon, 3)):  # a full preview, checked fast
+            return r
         try:
             arr = np.asarray(r, dtype=float)
         except (TypeError, ValueError) as exc:

@@ -22,6 +22,7 @@ from numpy.typing import NDArray
 __all__ = [
     "MAX_SAMPLES",
     "as_finite_array",
+    "plainly_finite",
     "per_channel",
     "positive_float",
     "positive_int",
@@ -32,7 +33,32 @@ __all__ = [
 MAX_SAMPLES = 10_000_000
 
 
-_F64 = np.dtype(np.float64)
+_F64 = np.dtype(np.float64)  # the cheap type checks of the fast paths compare to it
+
+
+def plainly_finite(value: Any, shape: tuple[int, ...]) -> bool:
+    """Whether ``value`` is a float64 ndarray of exactly ``shape`` with finite entries.
+
+    The cheap test that the fast paths run before the full checks: no conversion, and
+    finiteness decided by one dot product (a NaN or inf makes it NaN or inf; so does an
+    overflow of huge but finite entries, which then take the full check).
+
+    Parameters
+    ----------
+    value : Any
+        What the user passed.
+    shape : tuple of int
+        The required shape.
+
+    Returns
+    -------
+    bool
+        False means "check it properly", not "wrong".
+    """
+    if type(value) is not np.ndarray or value.dtype is not _F64 or value.shape != shape:
+        return False
+    flat = value.reshape(-1)
+    return math.isfinite(flat.dot(flat))
 
 
 def _short(value: Any, limit: int = 80) -> str:
@@ -212,8 +238,7 @@ def as_finite_array(value: Any, shape: tuple[int, ...], name: str,
     ValueError
         On a wrong shape or a NaN/inf.
     """
-    if (type(value) is np.ndarray and value.dtype is _F64 and value.shape == shape
-            and value.ndim == 1 and math.isfinite(value.dot(value))):
+    if plainly_finite(value, shape):
         return value  # the common case, checked in a few hundred nanoseconds
     try:
         arr = np.asarray(value, dtype=float)

@@ -364,3 +364,20 @@ def test_step_rejects_bad_signals(kind, y, r, message):
     ctrl = robot_controller(ROBOT, kind, **options)
     with pytest.raises(ValueError, match=message):
         ctrl.step(y, r)
+
+
+def test_plainly_finite_is_the_fast_paths_cheap_test():
+    """True only for a float64 array of the exact shape with finite entries."""
+    from deltalib.validation import plainly_finite
+
+    good = np.ones((20, 3))
+    assert plainly_finite(good, (20, 3)) and plainly_finite(np.zeros(3), (3,))
+    assert not plainly_finite(good, (3, 20))
+    assert not plainly_finite(good.astype(np.float32), (20, 3))
+    assert not plainly_finite(good.tolist(), (20, 3))
+    bad = good.copy()
+    bad[7, 1] = np.nan
+    assert not plainly_finite(bad, (20, 3))
+    bad[7, 1] = np.inf
+    assert not plainly_finite(bad, (20, 3))
+    assert not plainly_finite(np.full(3, 1e200), (3,))  # overflow: the full check decides

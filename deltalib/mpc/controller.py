@@ -89,7 +89,7 @@ import control as ct
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..validation import per_channel, positive_float, positive_int, weights
+from ..validation import _F64, per_channel, plainly_finite, positive_float, positive_int, weights
 from .backends import CvxpyBackend, DAQPBackend, check_options
 from .estimator import KalmanFilter
 from .fastpath import FastPath
@@ -336,7 +336,6 @@ def _terminal_set(ctrl: LinearMPC, term, limits: Limits, margin) -> tuple[NDArra
     return np.asarray(aset.G), np.asarray(aset.g)
 
 
-_F64 = np.dtype(np.float64)  # the fast path's cheap type check compares to it
 
 def _checked_y(y: ArrayLike, ny: int) -> NDArray[np.float64]:
     """``y`` as a float array of shape (ny,), or a ValueError saying what is wrong."""
@@ -356,10 +355,8 @@ def _checked_y(y: ArrayLike, ny: int) -> NDArray[np.float64]:
 
 def _preview(r: ArrayLike, p: int, ny: int) -> NDArray[np.float64]:
     """The reference rows r(k+1..k+p), shape (p, ny), checked (see reference_preview)."""
-    if type(r) is np.ndarray and r.dtype is _F64 and r.shape == (p, ny):
-        flat = r.reshape(-1)
-        if math.isfinite(flat.dot(flat)):  # the common case of a preview, checked fast
-            return r
+    if plainly_finite(r, (p, ny)):  # the common case of a preview, checked fast
+        return r
     try:
         arr = np.asarray(r, dtype=float)
     except (TypeError, ValueError) as exc:
