@@ -571,3 +571,14 @@ def test_notebook_code_is_ruff_formatted():
     result = subprocess.run([str(ruff), "format", "--check", "book/"], cwd=ROOT,
                             capture_output=True, text=True)
     assert result.returncode == 0, f"ruff format --check book/:\n{result.stdout[-3000:]}"
+
+
+@pytest.mark.parametrize("nb", notebooks(), ids=lambda p: p.name)
+def test_figures_have_at_most_two_panels_across(nb: Path):
+    """Dense figures are stacked (issue 13): three panels across shrink the text below
+    readable at the column's width."""
+    code = "\n".join("".join(c["source"]) for c in json.loads(nb.read_text())["cells"]
+                     if c["cell_type"] == "code")
+    wide = re.findall(r"subplots\(\s*\d+\s*,\s*([3-9]|\d\d)\b|ncols\s*=\s*([3-9]|\d\d)\b"
+                      r"|add_subplot\(\s*\d+\s*,\s*([3-9]|\d\d)\s*,", code)
+    assert not wide, f"{nb.name}: a figure with {wide[0]} panels across; stack it"
