@@ -17,6 +17,16 @@
   page body: matplotlib's animation player (a frame image without alt text, a slider
   without a label) and docutils' citation list (``role="list"`` whose entries are
   not list items).
+* ``{eval}`glued("name:format")``` pastes a glued value, exactly as myst-nb's
+  ``{glue:text}`name:format``` does. The same markup is evaluated in the kernel by
+  jupyterlab-myst in JupyterLab (``deltalib.notebook.glued``), where ``{glue:text}``
+  would show only its label. Any other ``{eval}`` is an error: the book's notebooks
+  are executed with a cache, and myst-nb's ``{eval}`` needs them executed inline.
+* A figure drawn by a code cell is numbered and captioned by a ``{figure}`` without
+  an image, in the markdown cell right after that code cell (see
+  :class:`OutputFigure`). jupyterlab-myst renders the same markup as "Figure n:
+  caption" under the live output and resolves ``{numref}`` to it; myst-nb's way,
+  a caption in the code cell's metadata, is invisible in JupyterLab.
 """
 
 from __future__ import annotations
@@ -26,6 +36,11 @@ import struct
 from pathlib import Path
 
 from docutils import nodes
+from sphinx.directives.patches import Figure as SphinxFigure
+from sphinx.transforms import SphinxTransform
+from sphinx.util import logging
+
+logger = logging.getLogger(__name__)
 
 STATIC = Path(__file__).resolve().parents[1] / "_static"
 EXECUTED = "_executed"  # folder of the HTML output that holds the executed notebooks
@@ -279,7 +294,121 @@ def _mend_body(app, pagename, templatename, context, doctree):
         context["body"] = accessible_body(context["body"])
 
 
+GLUED = re.compile(r"""glued\((["'])([^"'\\]+)\1\)""")
+
+
+class GluedRole:
+    """``{eval}`glued("name:format")```: myst-nb's ``{glue:text}`name:format```."""
+
+    def __call__(self, name, rawtext, text, lineno, inliner, options=None, content=()):
+        from myst_nb.ext.glue.roles import PasteTextRole
+
+        match = GLUED.fullmatch(text.strip())
+        if match is None:
+            msg = inliner.reporter.error(
+                f"the book's {{eval}} role takes only glued(\"name:format\") (a value "
+                f"glued by deltalib.notebook.glue in a cell above), not {text!r}",
+                line=lineno)
+            return [inliner.problematic(rawtext, rawtext, msg)], [msg]
+        return PasteTextRole()(name, rawtext, match.group(2), lineno, inliner,
+                               options, content)
+
+
+class OutputFigure(SphinxFigure):
+    """``{figure}`` with no image: the figure of the code cell right above.
+
+    The caption (and ``:name:``, ``:figclass:``, ``:align:``) are given as for any
+    figure; :class:`OutputFigureTransform` then moves the image that the code cell
+    above displayed into this figure, where myst-nb would have put it from the cell's
+    ``mystnb.figure`` metadata. With an image argument the directive is Sphinx's own.
+    """
+
+    required_arguments = 0
+    optional_arguments = 1
+
+    def run(self):
+        if self.arguments:
+            return super().run()
+        figure = nodes.figure()
+        figure.source, figure.line = self.state_machine.get_source_and_line(self.lineno)
+        figure["classes"] += self.options.get("figclass", [])
+        if self.options.get("align"):
+            figure["align"] = self.options["align"]
+        figure[OUTPUT_FIGURE] = True
+        self.add_name(figure)
+        parsed = nodes.Element()
+        self.state.nested_parse(self.content, self.content_offset, parsed)
+        if not parsed.children or not isinstance(parsed[0], nodes.paragraph):
+            error = self.state_machine.reporter.error(
+                "a {figure} without an image (the figure of the code cell above) needs "
+                "its caption: a paragraph after the options", line=self.lineno)
+            return [error]
+        first = parsed[0]
+        caption = nodes.caption(first.rawsource, "", *first.children)
+        caption.source, caption.line = figure.source, figure.line
+        figure += caption
+        if len(parsed) > 1:
+            figure += nodes.legend("", *parsed[1:])
+        return [figure]
+
+
+OUTPUT_FIGURE = "delta_output_figure"
+
+
+def _is_cell(node) -> bool:
+    return isinstance(node, nodes.container) and "cell" in node.get("classes", [])
+
+
+def _image_bundles(cell) -> list:
+    return [n for n in cell.findall(nodes.container) if n.get("nb_element") == "mime_bundle"
+            and any(str(c.get("mime_type", "")).startswith("image/") for c in n.children)]
+
+
+class OutputFigureTransform(SphinxTransform):
+    """Move the image a code cell displayed into the ``{figure}`` that follows the cell.
+
+    The image's output (a myst-nb ``mime_bundle``, still holding every format) is
+    replaced, in the cell's outputs, by the figure with the image and its caption:
+    the same tree myst-nb builds from ``mystnb.figure`` metadata, so numbering,
+    references, alt text and the page's layout are those of any figure. A figure
+    whose cell above shows no image, or more than one, is a build error.
+    """
+
+    default_priority = 500
+
+    def apply(self, **kwargs):
+        last_cell = None
+        pending = []
+        for node in self.document.findall(
+                lambda n: _is_cell(n) or (isinstance(n, nodes.figure) and n.get(OUTPUT_FIGURE))):
+            if _is_cell(node):
+                last_cell = node
+            else:
+                pending.append((node, last_cell))
+        for figure, cell in pending:
+            bundles = _image_bundles(cell) if cell is not None else []
+            if len(bundles) != 1:
+                logger.error(
+                    "the figure %r needs exactly one image from the code cell right above "
+                    "it, which shows %d (put the {figure} in the markdown cell after the "
+                    "cell that draws it)", figure.get("names"), len(bundles),
+                    location=figure)
+                continue
+            bundle = bundles[0]
+            figure.parent.remove(figure)
+            bundle.replace_self(figure)
+            figure.insert(0, bundle)
+
+
+def _register_glued_role(app):
+    # once every extension is set up: myst_nb registers its own {eval} in its setup
+    app.add_role("eval", GluedRole(), override=True)
+
+
 def setup(app):
+    app.connect("builder-inited", _register_glued_role)
+    app.add_directive("figure", OutputFigure, override=True)
+    app.add_transform(OutputFigureTransform)
     app.connect("config-inited", _serve_static)
     app.add_css_file("book.css")
     app.connect("doctree-resolved", _caption_alt_text)
