@@ -32,7 +32,7 @@ LITERAL = {
 
 
 def prose(markdown: str) -> str:
-    """The markdown without code blocks, inline code, glue roles and labels."""
+    """The markdown without code blocks, inline code, roles (glue and eval) and labels."""
     text = re.sub(r"```.*?```", " ", markdown, flags=re.S)
     text = re.sub(r"\{[\w:-]+\}`[^`]*`", " ", text)   # roles with their targets
     text = re.sub(r"`[^`]*`", " ", text)              # inline code

@@ -3,6 +3,7 @@ real browser with the network blocked."""
 
 from __future__ import annotations
 
+import html
 import json
 import re
 from pathlib import Path
@@ -82,9 +83,26 @@ def test_prose_numbers_from_computations_are_glued(built_html, nb: Path):
     found = unglued_numbers(json.loads(executed.read_text()))
     assert not found, (
         f"{nb.name}: numbers in the prose equal a printed output; glue them from the "
-        "cell that computes them (myst_nb.glue, {glue:text}), or, if they are the "
+        "cell that computes them (deltalib.notebook.glue, {eval}`glued(...)`), or, if they are the "
         "paper's or constants, list them in tests/prose_numbers.py LITERAL:\n"
         + "\n".join(f"  cell {i}: {t} in '...{a}...'" for i, t, a in found))
+
+
+@pytest.mark.parametrize("nb", notebooks(), ids=lambda p: p.name)
+def test_citations_read_in_the_notebook_as_in_the_book(built_html, nb: Path):
+    """A citation is the link ``[(Author et al., year)](#key)`` (issue 14): the HTML book
+    resolves it to the bibliography entry with sphinxcontrib-bibtex's label, JupyterLab
+    shows the link's own text. The two must say the same."""
+    md = "\n".join("".join(c["source"]) for c in json.loads(nb.read_text())["cells"]
+                   if c["cell_type"] == "markdown")
+    keys = set(re.findall(r"^@\w+\{([^,\s]+),", (BOOK / "references.bib").read_text(),
+                          re.MULTILINE))
+    texts = [text for text, target in re.findall(r"\[([^\]]*)\]\(#([^)\s]+)\)", md)
+             if set(target.split(",")) <= keys]
+    page = (built_html / "book" / (nb.stem + ".html")).read_text()
+    labels = [re.sub(r"<[^>]+>", "", html.unescape(m)) for m in re.findall(
+        r'<span class="bibtex-citation"[^>]*>(.*?)</span>', page, re.S)]
+    assert [f"({lab.strip('[]')})" for lab in labels] == texts
 
 
 def _pages() -> list[str]:
@@ -244,7 +262,7 @@ _LAYOUT_JS = r"""
     + ".cell_input, .cell_output, .MathJax";
   const walker = document.createTreeWalker(art, NodeFilter.SHOW_TEXT);
   const raw = [];
-  const texRe = /\\[A-Za-z]+|\{(eq|ref|doc|numref|cite|math|glue|term|py:\w+)\}`|\$[^$\s][^$]*\$/;
+  const texRe = /\\[A-Za-z]+|\{(eq|ref|doc|numref|cite|math|glue|eval|term|py:\w+)\}`|glued\(["']|\$[^$\s][^$]*\$/;
   while (walker.nextNode()) {
     const n = walker.currentNode;
     if (n.parentElement && n.parentElement.closest(skip)) continue;

@@ -2,7 +2,8 @@
 started from this environment, driven in Chromium like a student does (open a chapter,
 Run All, look at it), on copies of the notebooks.
 
-Each chapter fails on: raw MyST markup in a rendered markdown cell, a solution visible
+Each chapter fails on: raw MyST markup in a rendered markdown cell, a glued value that
+Run All did not compute, a figure caption without its number, a solution visible
 before it is opened, an error or anything on stderr in an output, a console error of
 the page, an animation without its picture (or one that does not play on the first
 click), a widget that cannot be displayed after the notebook is saved and reopened, a
@@ -28,6 +29,7 @@ from pathlib import Path
 
 import pytest
 from conftest import ROOT, SCREENSHOTS
+from playwright.sync_api import TimeoutError as PlaywrightTimeout
 from PIL import Image
 
 BOOK = ROOT / "book"
@@ -41,8 +43,13 @@ RAW_MYST = re.compile(
     r"|~deltalib\.|<deltalib\.",
     re.MULTILINE,
 )
-# What jupyterlab-myst logs for a reference it cannot resolve.
-UNRESOLVED = re.compile(r"Cross reference target was not found: ([\w-]+)")
+# What jupyterlab-myst logs for a link to a target outside the notebook.
+LINK_OUTSIDE = re.compile(r'No target for internal reference "#([\w,-]+)" was found\.')
+# What it logs, while the cells render one by one, for a reference to a label of a
+# cell it has not rendered yet (a figure referred to above it); the reference is
+# resolved once that cell renders: the rendered page is checked for what stays
+# unresolved ("Cross Reference Not Found").
+FORWARD = re.compile(r"Cross reference target was not found: ([\w-]+)")
 # JupyterLab 4.6's cell toolbar measures a rendered markdown cell through
 # ``inputArea.renderedInput``, which a jupyterlab-myst cell does not have yet when the
 # notebook opens: one TypeError in the console, nothing visible (the toolbar works).
@@ -54,27 +61,27 @@ SHORTCUTS_SCHEMA = re.compile(
     r"^page error: TypeError: Cannot read properties of undefined \(reading 'schema'\)\n"
     r"\s+at \S+/static/notebook/notebook_core\.")
 
-def _labels_outside_markdown() -> set[str]:
-    """Labels the HTML book defines that jupyterlab-myst cannot see.
+def _link_targets_outside(chapter: str) -> set[str]:
+    """Link targets that only the HTML book resolves: citations and other chapters' equations.
 
-    jupyterlab-myst resolves references between the markdown cells of one notebook.
-    Figures are named in code-cell metadata (``mystnb.figure.name``), which only the
-    HTML build reads, and a chapter may refer to an equation of another chapter; in
-    JupyterLab such a reference shows its label. Any other unresolved reference (a typo)
-    is an error.
+    jupyterlab-myst resolves references among the markdown cells of one notebook, so
+    the chapters cite as ``[(Author, year)](#key)`` and point to another chapter's
+    equation as ``[(chapter N)](#label)``: JupyterLab shows the link's text (and logs
+    that it has no target), the HTML book resolves the target. Roles ({eq}, {numref},
+    {ref}) point inside the chapter (tests/test_notebook_markup.py), so an unresolved
+    role is an error here.
     """
-    labels = set()
+    targets = set(re.findall(r"^@\w+\{([^,\s]+),", (BOOK / "references.bib").read_text(),
+                             re.MULTILINE))
     for nb in BOOK.glob("*.ipynb"):
+        if nb.stem == chapter:
+            continue
         for cell in json.loads(nb.read_text())["cells"]:
-            name = cell.get("metadata", {}).get("mystnb", {}).get("figure", {}).get("name")
-            if name:
-                labels.add(name)
             if cell["cell_type"] == "markdown":
                 text = "".join(cell["source"])
-                labels |= set(re.findall(r"\$\$\s*\(([\w-]+)\)", text))
-                labels |= set(re.findall(r"^\(([\w-]+)\)=", text, re.MULTILINE))
-                labels |= set(re.findall(r"^:label:\s*([\w-]+)", text, re.MULTILINE))
-    return labels
+                targets |= set(re.findall(r"\$\$\s*\(([\w-]+)\)", text))
+                targets |= set(re.findall(r"^:label:\s*([\w-]+)", text, re.MULTILINE))
+    return targets
 
 
 def _labels_in_markdown(nb: Path) -> set[str]:
@@ -84,7 +91,7 @@ def _labels_in_markdown(nb: Path) -> set[str]:
             text = "".join(cell["source"])
             labels |= set(re.findall(r"\$\$\s*\(([\w-]+)\)", text))
             labels |= set(re.findall(r"^\(([\w-]+)\)=", text, re.MULTILINE))
-            labels |= set(re.findall(r"^:label:\s*([\w-]+)", text, re.MULTILINE))
+            labels |= set(re.findall(r"^:(?:label|name):\s*([\w-]+)", text, re.MULTILINE))
     return labels
 
 
@@ -206,6 +213,13 @@ class Student:
                        return window.__runAll !== 'running' && s && s.kernel
                               && s.kernel.status === 'idle'; }""",
             timeout=RUN_ALL_TIMEOUT_S * 1000, polling=250)
+        # the values of {eval}`glued(...)` arrive after their cell has run (one kernel
+        # request per markdown cell): give a loaded machine time, then check them
+        with contextlib.suppress(PlaywrightTimeout):
+            self.page.wait_for_function(
+                """() => !Array.from(document.querySelectorAll('.myst code'))
+                           .some(c => c.textContent.startsWith('glued('))""",
+                timeout=30_000, polling=250)
         self.page.wait_for_timeout(1000)
         return time.monotonic() - t0
 
@@ -217,6 +231,14 @@ class Student:
                  outputs: w.model.type === 'code' ? w.model.outputs.toJSON() : [],
                  rendered: w.model.type === 'markdown'
                    ? (w.node.querySelector('.myst') || {textContent: null}).textContent : null,
+                 figure: w.model.type === 'markdown'
+                   && !!w.node.querySelector('.myst figure.fig-figure'),
+                 unresolved: Array.from(w.node.querySelectorAll(
+                     '.myst [title="Cross Reference Not Found"], .myst [title="Citation Not Found"]'))
+                   .map(e => e.textContent),
+                 failed: Array.from(w.node.querySelectorAll(
+                     '.myst [data-mime-type="application/vnd.jupyter.stderr"]'))
+                   .map(e => e.textContent),
                }))""")
 
     def shot(self, name: str, cell: int | None = None) -> Path:
@@ -256,19 +278,35 @@ def _cell_problems(cells: list[dict]) -> list[str]:
             raw = sorted({m.group(0).strip() for m in RAW_MYST.finditer(c["rendered"])})
             if raw:
                 problems.append(f"markdown cell {c['i']} shows raw MyST: {raw}")
+            # {eval}`glued("...")` shows its code until the cell is run (Run All does)
+            uncomputed = re.findall(r"glued\([^)]*\)", c["rendered"])
+            if uncomputed:
+                problems.append(f"markdown cell {c['i']} shows values it did not compute: "
+                                f"{uncomputed[:3]}")
+            if c["failed"]:
+                problems.append(f"markdown cell {c['i']}: computing its values failed: "
+                                f"{c['failed'][:3]}")
+            if c["unresolved"]:
+                problems.append(f"markdown cell {c['i']} shows unresolved references: "
+                                f"{c['unresolved'][:3]}")
+            if re.search(r"^Figure\s\d+:", c["rendered"].strip()) is None and c["figure"]:
+                problems.append(f"markdown cell {c['i']}: its figure has no 'Figure n:' caption")
     return problems
 
 
 def _console_problems(errors: list[str], chapter: str, app: str) -> list[str]:
-    """Console errors, except references to labels only the HTML build can resolve."""
-    outside = _labels_outside_markdown() - _labels_in_markdown(BOOK / f"{chapter}.ipynb")
+    """Console errors, except links to targets only the HTML build can resolve."""
+    outside = _link_targets_outside(chapter)
+    own = _labels_in_markdown(BOOK / f"{chapter}.ipynb")
     problems = []
     for text in errors:
         if TOOLBAR_MEASURE.match(text) or (app == "notebook" and SHORTCUTS_SCHEMA.match(text)):
             continue
         lines = [ln for ln in text.splitlines() if ln.strip()]
-        unresolved = [UNRESOLVED.fullmatch(ln.strip()) for ln in lines]
-        if lines and all(unresolved) and {m.group(1) for m in unresolved} <= outside:
+        if lines and all(
+                ((m := LINK_OUTSIDE.fullmatch(ln.strip())) and set(m.group(1).split(",")) <= outside)
+                or ((m := FORWARD.fullmatch(ln.strip())) and m.group(1) in own)
+                for ln in lines):
             continue
         problems.append(f"console: {text[:600]}")
     return problems
@@ -390,8 +428,12 @@ def test_notebook_committed_without_widget_state(nb: Path):
     # JupyterLab saves widget state into the notebook's metadata (the shipped setting
     # that lets a student's saved chapter reopen without widget errors); the book's own
     # notebooks are committed without it, like without outputs
-    assert "widgets" not in json.loads(nb.read_text()).get("metadata", {}), (
+    content = json.loads(nb.read_text())
+    assert "widgets" not in content.get("metadata", {}), (
         f"{nb.name} carries saved widget state: remove metadata.widgets")
+    # nor the values jupyterlab-myst computed for {eval} when the cells were run
+    assert not [c for c in content["cells"] if "user_expressions" in c.get("metadata", {})], (
+        f"{nb.name} carries computed inline values: remove the cells' user_expressions")
 
 
 def test_the_classroom_settings_are_installed():
