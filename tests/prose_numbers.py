@@ -38,6 +38,9 @@ def prose(markdown: str) -> str:
     text = re.sub(r"`[^`]*`", " ", text)              # inline code
     text = re.sub(r"^\(\w[\w-]*\)=\s*$", " ", text, flags=re.M)  # labels
     text = re.sub(r"^:[\w-]+:.*$", " ", text, flags=re.M)        # directive options
+    # citations and other chapters' equations, [(Williams, 2016)](#williams2016delta):
+    # their text is the bibliography's label or a chapter number
+    text = re.sub(r"\[[^\]]*\]\(#[^)]*\)", " ", text)
     text = re.sub(r"\]\([^)]*\)", "]", text)          # link targets
     return text
 

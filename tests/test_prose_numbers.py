@@ -22,9 +22,9 @@ def test_a_copied_number_is_found_even_when_rounded():
 
 def test_glued_code_literal_and_small_numbers_are_not_candidates():
     md = ('The pole is at {eval}`glued("pole:.3f")` 1/s (or {glue:text}`pole:.3f`); '
-          "`3.414` in code; 120 steps;\n"
+          "`3.414` in code; 120 steps; [(Kalman, 1960)](#kalman1960new);\n"
           "```python\nx = 3.414\n```\nand the paper's 57.2958.")
-    assert unglued_numbers(_nb(md, "3.41421356 120 57.2958")) == []
+    assert unglued_numbers(_nb(md, "3.41421356 120 57.2958 1960")) == []
     assert "57.2958" in LITERAL
 
 
