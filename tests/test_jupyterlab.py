@@ -199,6 +199,41 @@ class Student:
                               && nb.content.widgets.length === nb.content.model.cells.length; }""",
             timeout=90_000)
         self.page.wait_for_timeout(1500)  # let the markdown cells render
+        # every markdown cell rendered by jupyterlab-myst, as a student sees it before
+        # pressing Run All (on a loaded machine this takes a while)
+        with contextlib.suppress(PlaywrightTimeout):
+            self.page.wait_for_function(
+                """() => window.NB().content.widgets.every(w => w.model.type !== 'markdown'
+                           || (w.node.querySelector('.myst') || {}).textContent)""",
+                timeout=60_000, polling=250)
+
+    def rerun_uncomputed(self) -> list[int]:
+        """Run again (Shift+Enter, as the instructors page advises) each markdown cell
+        that still shows a ``glued(...)`` expression after Run All; return their indices.
+
+        jupyterlab-myst evaluates a cell's expressions from the notebook-wide parse of
+        the markdown. When Run All reaches a cell before that parse has caught up (seen
+        on a loaded 2-core machine), the cell keeps showing the expression's code; one
+        more run of the cell computes it.
+        """
+        stale = self.page.evaluate(
+            """() => window.NB().content.widgets.map((w, i) => [w, i])
+                 .filter(([w, i]) => w.model.type === 'markdown' && Array.from(
+                   w.node.querySelectorAll('.myst code'))
+                   .some(c => c.textContent.startsWith('glued(')))
+                 .map(([w, i]) => i)""")
+        for i in stale:
+            self.page.evaluate(
+                f"""() => {{ const nb = window.NB(); nb.content.activeCellIndex = {i};
+                            window.jupyterapp.commands.execute('notebook:run-cell'); }}""")
+        if stale:
+            with contextlib.suppress(PlaywrightTimeout):
+                self.page.wait_for_function(
+                    """() => !Array.from(document.querySelectorAll('.myst code'))
+                               .some(c => c.textContent.startsWith('glued('))""",
+                    timeout=30_000, polling=250)
+            self.page.wait_for_timeout(1000)
+        return stale
 
     def run_all(self) -> float:
         t0 = time.monotonic()
@@ -378,6 +413,10 @@ def _student_session(browser, server, app: str, chapter: str) -> list[str]:
         student.open()
         student.shot("opened")
         seconds = student.run_all()
+        rerun = student.rerun_uncomputed()
+        if rerun:
+            print(f"{app} {chapter}: after Run All, cells {rerun} showed glued(...) "
+                  "and were run once more")
         cells = student.cells()
         problems = _cell_problems(cells)
         problems += _solution_problems(student.page, chapter)
