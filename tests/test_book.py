@@ -262,11 +262,14 @@ _LAYOUT_JS = r"""
     + ".cell_input, .cell_output, .MathJax";
   const walker = document.createTreeWalker(art, NodeFilter.SHOW_TEXT);
   const raw = [];
-  const texRe = /\\[A-Za-z]+|\{(eq|ref|doc|numref|cite|math|glue|eval|term|py:\w+)\}`|glued\(["']|\$[^$\s][^$]*\$/;
+  const texRe = /\\[A-Za-z]+|\{(eq|ref|doc|numref|cite|math|glue|term|py:\w+)\}`|\$[^$\s][^$]*\$/;
+  const gluedRe = /\{eval\}`|glued\(["']/;  // an {eval} the build did not paste
   while (walker.nextNode()) {
     const n = walker.currentNode;
     if (n.parentElement && n.parentElement.closest(skip)) continue;
-    if (texRe.test(n.textContent)) raw.push(n.textContent.trim().slice(0, 100));
+    if (texRe.test(n.textContent) || gluedRe.test(n.textContent)) {
+      raw.push(n.textContent.trim().slice(0, 100));
+    }
   }
   const doubled = [];
   art.querySelectorAll("a.reference").forEach(a => {

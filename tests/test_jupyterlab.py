@@ -25,12 +25,13 @@ import sys
 import time
 import urllib.request
 import uuid
+import warnings
 from pathlib import Path
 
 import pytest
 from conftest import ROOT, SCREENSHOTS
-from playwright.sync_api import TimeoutError as PlaywrightTimeout
 from PIL import Image
+from playwright.sync_api import TimeoutError as PlaywrightTimeout
 
 BOOK = ROOT / "book"
 SHOTS = SCREENSHOTS / "jupyterlab"
@@ -269,7 +270,8 @@ class Student:
                  figure: w.model.type === 'markdown'
                    && !!w.node.querySelector('.myst figure.fig-figure'),
                  unresolved: Array.from(w.node.querySelectorAll(
-                     '.myst [title="Cross Reference Not Found"], .myst [title="Citation Not Found"]'))
+                     '.myst [title="Cross Reference Not Found"], '
+                     + '.myst [title="Citation Not Found"]'))
                    .map(e => e.textContent),
                  failed: Array.from(w.node.querySelectorAll(
                      '.myst [data-mime-type="application/vnd.jupyter.stderr"]'))
@@ -339,7 +341,8 @@ def _console_problems(errors: list[str], chapter: str, app: str) -> list[str]:
             continue
         lines = [ln for ln in text.splitlines() if ln.strip()]
         if lines and all(
-                ((m := LINK_OUTSIDE.fullmatch(ln.strip())) and set(m.group(1).split(",")) <= outside)
+                ((m := LINK_OUTSIDE.fullmatch(ln.strip()))
+                 and set(m.group(1).split(",")) <= outside)
                 or ((m := FORWARD.fullmatch(ln.strip())) and m.group(1) in own)
                 for ln in lines):
             continue
@@ -414,9 +417,9 @@ def _student_session(browser, server, app: str, chapter: str) -> list[str]:
         student.shot("opened")
         seconds = student.run_all()
         rerun = student.rerun_uncomputed()
-        if rerun:
-            print(f"{app} {chapter}: after Run All, cells {rerun} showed glued(...) "
-                  "and were run once more")
+        if rerun:  # in the warnings summary: how often the race happens
+            warnings.warn(f"{app} {chapter}: after Run All, markdown cells {rerun} showed "
+                          "glued(...) and were run once more", stacklevel=1)
         cells = student.cells()
         problems = _cell_problems(cells)
         problems += _solution_problems(student.page, chapter)

@@ -205,7 +205,7 @@ def test_figures_of_code_cells_are_captioned_right_after_the_cell(nb: Path):
             f"{nb.name} cell {i}: a caption in metadata is invisible in JupyterLab")
         if cell["cell_type"] != "markdown":
             continue
-        for fence in re.findall(r"^(:{3,}|`{3,})\{figure\}[ \t]*$", "".join(cell["source"]),
+        for _fence in re.findall(r"^(:{3,}|`{3,})\{figure\}[ \t]*$", "".join(cell["source"]),
                                 re.MULTILINE):
             assert i > 0 and cells[i - 1]["cell_type"] == "code", (
                 f"{nb.name} cell {i}: a figure without image follows no code cell")
