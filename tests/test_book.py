@@ -11,6 +11,7 @@ from pathlib import Path
 import pytest
 import yaml
 from conftest import BUILD, HTML, ROOT, SCREENSHOTS
+from markup import ANCHOR_LINK, bib_keys, markdown
 from prose_numbers import unglued_numbers
 
 BOOK = ROOT / "book"
@@ -93,11 +94,8 @@ def test_citations_read_in_the_notebook_as_in_the_book(built_html, nb: Path):
     """A citation is the link ``[(Author et al., year)](#key)`` (issue 14): the HTML book
     resolves it to the bibliography entry with sphinxcontrib-bibtex's label, JupyterLab
     shows the link's own text. The two must say the same."""
-    md = "\n".join("".join(c["source"]) for c in json.loads(nb.read_text())["cells"]
-                   if c["cell_type"] == "markdown")
-    keys = set(re.findall(r"^@\w+\{([^,\s]+),", (BOOK / "references.bib").read_text(),
-                          re.MULTILINE))
-    texts = [text for text, target in re.findall(r"\[([^\]]*)\]\(#([^)\s]+)\)", md)
+    keys = bib_keys()
+    texts = [text for text, target in ANCHOR_LINK.findall(markdown(nb))
              if set(target.split(",")) <= keys]
     page = (built_html / "book" / (nb.stem + ".html")).read_text()
     labels = [re.sub(r"<[^>]+>", "", html.unescape(m)) for m in re.findall(

@@ -30,6 +30,7 @@ from pathlib import Path
 
 import pytest
 from conftest import ROOT, SCREENSHOTS
+from markup import bib_keys, equation_labels, labels, markdown
 from PIL import Image
 from playwright.sync_api import TimeoutError as PlaywrightTimeout
 
@@ -72,28 +73,11 @@ def _link_targets_outside(chapter: str) -> set[str]:
     {ref}) point inside the chapter (tests/test_notebook_markup.py), so an unresolved
     role is an error here.
     """
-    targets = set(re.findall(r"^@\w+\{([^,\s]+),", (BOOK / "references.bib").read_text(),
-                             re.MULTILINE))
+    targets = bib_keys()
     for nb in BOOK.glob("*.ipynb"):
-        if nb.stem == chapter:
-            continue
-        for cell in json.loads(nb.read_text())["cells"]:
-            if cell["cell_type"] == "markdown":
-                text = "".join(cell["source"])
-                targets |= set(re.findall(r"\$\$\s*\(([\w-]+)\)", text))
-                targets |= set(re.findall(r"^:label:\s*([\w-]+)", text, re.MULTILINE))
+        if nb.stem != chapter:
+            targets |= equation_labels(markdown(nb))
     return targets
-
-
-def _labels_in_markdown(nb: Path) -> set[str]:
-    labels = set()
-    for cell in json.loads(nb.read_text())["cells"]:
-        if cell["cell_type"] == "markdown":
-            text = "".join(cell["source"])
-            labels |= set(re.findall(r"\$\$\s*\(([\w-]+)\)", text))
-            labels |= set(re.findall(r"^\(([\w-]+)\)=", text, re.MULTILINE))
-            labels |= set(re.findall(r"^:(?:label|name):\s*([\w-]+)", text, re.MULTILINE))
-    return labels
 
 
 def _free_port() -> int:
@@ -334,7 +318,7 @@ def _cell_problems(cells: list[dict]) -> list[str]:
 def _console_problems(errors: list[str], chapter: str, app: str) -> list[str]:
     """Console errors, except links to targets only the HTML build can resolve."""
     outside = _link_targets_outside(chapter)
-    own = _labels_in_markdown(BOOK / f"{chapter}.ipynb")
+    own = labels(markdown(BOOK / f"{chapter}.ipynb"))
     problems = []
     for text in errors:
         if TOOLBAR_MEASURE.match(text) or (app == "notebook" and SHORTCUTS_SCHEMA.match(text)):

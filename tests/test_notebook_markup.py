@@ -16,6 +16,7 @@ import pytest
 from conftest import ROOT
 from hypothesis import given
 from hypothesis import strategies as st
+from markup import ANCHOR_LINK, bib_keys, equation_labels, labels, markdown
 from myst_nb.core.variables import format_plain_text
 
 from deltalib import notebook
@@ -134,27 +135,6 @@ def test_chapters_quote_values_with_the_role_both_interfaces_render(nb: Path):
             assert name in glued_names, f"{nb.name}: {name!r} is quoted but never glued"
 
 
-def _markdown(nb: Path) -> str:
-    return "\n".join("".join(c["source"]) for c in json.loads(nb.read_text())["cells"]
-                     if c["cell_type"] == "markdown")
-
-
-def _labels(md: str) -> set[str]:
-    return (set(re.findall(r"\$\$\s*\(([\w-]+)\)", md))
-            | set(re.findall(r"^\(([\w-]+)\)=", md, re.MULTILINE))
-            | set(re.findall(r"^:(?:label|name):\s*([\w-]+)", md, re.MULTILINE)))
-
-
-def _bib_keys() -> set[str]:
-    return set(re.findall(r"^@\w+\{([^,\s]+),", (ROOT / "book" / "references.bib").read_text(),
-                          re.MULTILINE))
-
-
-def _equation_labels(md: str) -> set[str]:
-    return (set(re.findall(r"\$\$\s*\(([\w-]+)\)", md))
-            | set(re.findall(r"^:label:\s*([\w-]+)", md, re.MULTILINE)))
-
-
 @pytest.mark.parametrize("nb", NOTEBOOKS, ids=lambda p: p.name)
 def test_references_resolve_inside_the_notebook_or_are_links(nb: Path):
     """jupyterlab-myst resolves roles only among the markdown cells of one notebook.
@@ -164,8 +144,8 @@ def test_references_resolve_inside_the_notebook_or_are_links(nb: Path):
     ``[(Author, year)](#key)`` and another chapter's equation as ``[(chapter N)](#label)``
     (the HTML book resolves both and shows the citation and the equation's number).
     """
-    md = _markdown(nb)
-    own = _labels(md)
+    md = markdown(nb)
+    own = labels(md)
     for role, target in re.findall(r"\{(eq|numref|ref)\}`([^`]+)`", md):
         target = re.sub(r"^.*<(.+)>$", r"\1", target)
         assert target in own, f"{nb.name}: {{{role}}}`{target}` is not in this notebook"
@@ -174,10 +154,10 @@ def test_references_resolve_inside_the_notebook_or_are_links(nb: Path):
     equations = {}
     for other in NOTEBOOKS:
         if other != nb:
-            for label in _equation_labels(_markdown(other)):
+            for label in equation_labels(markdown(other)):
                 equations[label] = other
-    keys = _bib_keys()
-    for text, target in re.findall(r"\[([^\]]*)\]\(#([^)\s]+)\)", md):
+    keys = bib_keys()
+    for text, target in ANCHOR_LINK.findall(md):
         if target in equations:
             chapter = int(equations[target].name[:2])
             assert text == f"(chapter {chapter})", (
@@ -186,7 +166,7 @@ def test_references_resolve_inside_the_notebook_or_are_links(nb: Path):
             cited = target.split(",")
             assert set(cited) <= keys, f"{nb.name}: #{target} is no bib key nor equation"
             assert text.startswith("(") and text.endswith(")"), f"{nb.name}: {text!r}"
-    titles = {p.stem: re.search(r"^# (.+)$", _markdown(p), re.MULTILINE).group(1)
+    titles = {p.stem: re.search(r"^# (.+)$", markdown(p), re.MULTILINE).group(1)
               for p in NOTEBOOKS}
     for text, target in re.findall(r"\[([^\]]*)\]\(([\w]+)\.ipynb\)", md):
         assert target in titles, f"{nb.name}: a link to {target}.ipynb, which is no chapter"
