@@ -191,3 +191,44 @@ def test_figures_of_code_cells_are_captioned_right_after_the_cell(nb: Path):
                 f"{nb.name} cell {i}: a figure without image follows no code cell")
             assert re.search(r"^:name:\s*fig-[\w-]+", "".join(cell["source"]), re.MULTILINE), (
                 f"{nb.name} cell {i}: the figure has no :name: fig-...")
+
+
+def _cell_with_images(n: int):
+    from docutils import nodes
+
+    cell = nodes.container(classes=["cell"])
+    output = nodes.container(classes=["cell_output"])
+    for _ in range(n):
+        bundle = nodes.container(nb_element="mime_bundle")
+        bundle += nodes.container(mime_type="image/png")
+        output += bundle
+    output += nodes.container(nb_element="mime_bundle")  # a text output stays where it is
+    cell += output
+    return cell
+
+
+def _output_figure():
+    from docutils import nodes
+
+    figure = nodes.figure(**{bookfixes.OUTPUT_FIGURE: True}, names=["fig-x"])
+    figure += nodes.caption("", "", nodes.Text("What it shows."))
+    return figure
+
+
+@pytest.mark.parametrize("n_images", [0, 1, 2])
+def test_the_output_figure_takes_the_one_image_of_the_cell_above(n_images, caplog):
+    from docutils.utils import new_document
+
+    document = new_document("chapter")
+    cell, figure = _cell_with_images(n_images), _output_figure()
+    document += cell
+    document += figure
+    bookfixes.OutputFigureTransform(document).apply()
+    if n_images == 1:
+        # in the cell's outputs, where the image was: the figure, image first, then caption
+        assert figure.parent is cell[0] and cell[0].index(figure) == 0
+        assert figure[0].get("nb_element") == "mime_bundle" and figure[1].tagname == "caption"
+        assert figure not in document.children
+    else:
+        assert figure.parent is document  # left alone, with an error naming the figure
+        assert "needs exactly one image" in caplog.text and "fig-x" in caplog.text
