@@ -152,15 +152,16 @@ def disk_margin(L: ct.StateSpace | ct.TransferFunction, omega: ArrayLike) -> Dis
         resp = ct.frequency_response(sys, w).complex  # (n, n, len(w)) for MIMO
     Lw = np.reshape(resp, (n, n, w.size)).transpose(2, 0, 1)
     eye = np.eye(n)
-    peak, at = 0.0, float(w[0])
-    for k in range(w.size):
-        if not np.all(np.isfinite(Lw[k])):  # at a pole of L on the axis S vanishes
-            Sk = np.zeros((n, n))
-        else:
-            Sk = np.linalg.solve(eye + Lw[k], eye)
-        s = float(np.linalg.svd(Sk - 0.5 * eye, compute_uv=False)[0])
-        if s > peak:
-            peak, at = s, float(w[k])
+    # S at every frequency at once (a stack of n x n solves); at a pole of L on the
+    # axis L is infinite and S vanishes
+    finite = np.all(np.isfinite(Lw), axis=(1, 2))
+    S = np.zeros(Lw.shape, dtype=complex)
+    if finite.any():
+        S[finite] = np.linalg.solve(eye + Lw[finite],
+                                    np.broadcast_to(eye, (int(finite.sum()), n, n)))
+    sigma = np.linalg.svd(S - 0.5 * eye, compute_uv=False)[:, 0]
+    k = int(np.argmax(sigma))  # the first of equal peaks
+    peak, at = float(sigma[k]), float(w[k])
     alpha = float("inf") if peak == 0.0 else 1.0 / peak
     gm, pm = _margins_of_alpha(alpha)
     return DiskMargin(alpha, at, gm, pm)
