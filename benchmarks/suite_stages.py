@@ -27,7 +27,7 @@ the notebook kernels). The stages, each one command timed on the wall clock:
   which is the build stage) and, where the tree has it, the notebooks in a real
   JupyterLab (``tests/test_jupyterlab.py``).
 
-Every pytest stage uses the suite's own settings (two workers, ``--dist loadfile``).
+Every pytest stage uses the suite's own settings (two workers, ``--dist loadgroup``).
 The table gives each stage's time and the two targets of issue 11: the cold build at
 most 2 min, the suite (build + notebooks + unit tests + browser, run one after the
 other here; ``python -m pytest`` interleaves them on its two workers) at most 5 min on

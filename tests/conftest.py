@@ -11,6 +11,7 @@ import sys
 import threading
 from pathlib import Path
 
+import executions
 import pytest
 from hypothesis import settings
 
@@ -29,11 +30,61 @@ SCREENSHOTS = BUILD / "screenshots"
 BUILD_COMMAND = ["jupyter-book", "build", ".", "-W", "-n", "--keep-going"]
 if BUILD != (ROOT / "_build").resolve():
     BUILD_COMMAND += ["--path-output", str(BUILD.parent)]
+#: The build's execution cache (``execute_notebooks: cache``) and the markers of the
+#: notebooks nbmake is executing (see tests/executions.py).
+EXECUTION_CACHE = BUILD / ".jupyter_cache"
+RUNNING = BUILD / ".nbmake-running"
+
+# Every kernel of the suite (nbmake's, the variants', the build's, JupyterLab's) runs in
+# the environment the book build gives its own: no MPLBACKEND (with Agg a kernel shows
+# no figure) and no debugger warning about frozen modules on stderr.
+os.environ.pop("MPLBACKEND", None)
+os.environ["PYDEVD_DISABLE_FILE_VALIDATION"] = "1"
+
+
+def pytest_configure(config):
+    # nbmake's runs go to the build's execution cache: each chapter is executed once
+    executions.record_nbmake_runs(EXECUTION_CACHE, RUNNING)
+
+
+# The order in which the two workers take the tests (``--dist loadgroup`` hands them
+# out one by one in this order): the notebooks under nbmake first, then the book
+# build (which renders their outputs), then the other long tests, then the checks of
+# the built pages (by then the build is done, so no worker waits for it), and the
+# short unit tests last, to even out the two workers' ends.
+def _stage(item) -> int:
+    if Path(str(item.fspath)).suffix == ".ipynb":
+        return 0
+    if item.nodeid.endswith("::test_book_builds"):
+        return 1
+    if Path(str(item.fspath)).name in ("test_notebook_variants.py", "test_jupyterlab.py"):
+        return 2
+    if "built_html" in getattr(item, "fixturenames", ()):
+        return 3
+    return 4
+
+
+def pytest_collection_modifyitems(config, items):
+    stages: list[list] = [[] for _ in range(5)]
+    for item in items:
+        stages[_stage(item)].append(item)
+    for long_runs in (stages[0], stages[2]):  # the later (longer) chapters first
+        long_runs.sort(key=lambda item: item.nodeid, reverse=True)
+    items[:] = [item for stage in stages for item in stage]
+
+
+def _run_dir(tmp_path_factory, worker_id: str) -> Path:
+    """A directory private to this test run and shared by its xdist workers."""
+    base = tmp_path_factory.getbasetemp()
+    return base if worker_id == "master" else base.parent
 
 
 @pytest.fixture(scope="session")
-def book_build() -> subprocess.CompletedProcess:
-    """Build the whole book once per test session, warnings as errors.
+def book_build(tmp_path_factory, worker_id) -> subprocess.CompletedProcess:
+    """Build the whole book once per test run (for all workers), warnings as errors.
+
+    The build renders the notebooks nbmake has already run from its execution cache
+    (it waits for those still running) and executes the rest itself.
 
     Set ``DELTA_BOOK_PREBUILT=1`` to reuse an existing ``_build/html`` (or the one
     in ``DELTA_BUILD_DIR``) while working on the browser tests (never in CI).
@@ -41,13 +92,18 @@ def book_build() -> subprocess.CompletedProcess:
     if os.environ.get("DELTA_BOOK_PREBUILT") == "1" and (HTML / "index.html").exists():
         return subprocess.CompletedProcess(BUILD_COMMAND, 0, "prebuilt", "")
     exe = shutil.which("jupyter-book") or str(Path(sys.executable).with_name("jupyter-book"))
-    # (no MPLBACKEND here: the kernels inherit it, and with Agg no figure is shown)
-    env = {k: v for k, v in os.environ.items() if k != "MPLBACKEND"}
-    env["PYDEVD_DISABLE_FILE_VALIDATION"] = "1"
-    return subprocess.run(
-        [exe, *BUILD_COMMAND[1:]], cwd=ROOT, capture_output=True, text=True, env=env,
-        timeout=3000,
-    )
+
+    def build() -> subprocess.CompletedProcess:
+        still = executions.wait_for_running(RUNNING)
+        result = subprocess.run(
+            [exe, *BUILD_COMMAND[1:]], cwd=ROOT, capture_output=True, text=True,
+            timeout=3000,
+        )
+        if still:
+            result.stdout += f"\n(tests: nbmake was still running {still} after 15 min)"
+        return result
+
+    return executions.shared_once(_run_dir(tmp_path_factory, worker_id), "book_build", build)
 
 
 @pytest.fixture(scope="session")

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import html
 import json
+import os
 import re
 from pathlib import Path
 
@@ -184,15 +185,21 @@ def test_page_in_browser(page, width, browser, book_server):
     if failed:
         problems.append(f"requests that failed: {failed}")
     problems += _layout_problems(pg, width)
-    problems += _axe_problems(pg)
-    SCREENSHOTS.mkdir(parents=True, exist_ok=True)
-    pg.screenshot(path=str(SCREENSHOTS / f"{page.replace('/', '__')}-{width}.png"),
-                  full_page=True)
+    # colours are the same at both widths: their contrast is audited on desktop, and
+    # on a phone only on the first page (for the chrome a phone alone shows)
+    problems += _axe_problems(pg, contrast=width == DESKTOP or page == _pages()[0])
     if re.match(r"book/\d\d_", page):
         problems += _chapter_problems(pg)
     problems += _sidebar_problems(pg, width)
+    # a full-page screenshot costs as much as loading the page: taken when the page
+    # fails (to see why) or when asked for (DELTA_SCREENSHOTS=1, to look at the book)
+    shot = SCREENSHOTS / f"{page.replace('/', '__')}-{width}.png"
+    if problems or os.environ.get("DELTA_SCREENSHOTS") == "1":
+        SCREENSHOTS.mkdir(parents=True, exist_ok=True)
+        pg.evaluate("window.scrollTo(0, 0)")
+        pg.screenshot(path=str(shot), full_page=True)
     context.close()
-    assert not problems, f"{page}:\n" + "\n".join(problems)
+    assert not problems, f"{page} (screenshot: {shot}):\n" + "\n".join(problems)
 
 
 def _click_centre(pg, element) -> None:
@@ -337,14 +344,21 @@ def _sidebar_problems(pg, width) -> list[str]:
 THEME_VIOLATIONS: dict[tuple[str, str], str] = {}
 
 
-def _axe_problems(pg) -> list[str]:
-    """An axe-core audit of the page (axe served from the Python package, offline)."""
+def _axe_problems(pg, contrast: bool = True) -> list[str]:
+    """An axe-core audit of the page (axe served from the Python package, offline).
+
+    ``contrast=False`` leaves out the colour-contrast rule, axe's slowest (half of its
+    time on a chapter, four fifths on the API page).
+    """
     from axe_playwright_python.base import AXE_SCRIPT
 
     pg.evaluate(AXE_SCRIPT)
     # (no preload: axe would fetch the style sheets again, resolving their @import
     # against the page, which 404s)
-    result = pg.evaluate("axe.run(document, {resultTypes: ['violations'], preload: false})")
+    options = {"resultTypes": ["violations"], "preload": False}
+    if not contrast:
+        options["rules"] = {"color-contrast": {"enabled": False}}
+    result = pg.evaluate("options => axe.run(document, options)", options)
     problems = []
     for v in result["violations"]:
         if v["impact"] not in ("serious", "critical"):
@@ -377,31 +391,37 @@ def test_search_works_offline(browser, book_server):
     assert any("Inverse kinematics" in h for h in hits), hits
 
 
-def test_every_notebook_page_offers_its_notebook_for_download(browser, book_server):
+def test_every_notebook_page_offers_its_notebook_for_download(built_html):
+    """Each notebook page links its .ipynb and, beside it, the executed notebook.
+
+    The theme writes both buttons into the page's HTML (no script adds them), so the
+    built files are read directly, and each link is followed to the file it names.
+    """
+    from bs4 import BeautifulSoup
+
     missing = []
     for f in toc_files():
         if not (ROOT / f"{f}.ipynb").exists():
             continue
-        context, pg = _open(browser, book_server, f + ".html")
-        link = pg.query_selector("a.btn-download-source-button")
-        href = link.get_attribute("href") if link else None
-        if not href or not href.endswith(".ipynb"):
-            missing.append(f"{f}: no .ipynb download button ({href})")
-        else:
-            resp = pg.request.get(f"{book_server}/{f}.html".rsplit("/", 1)[0] + "/" + href)
-            if not resp.ok:
-                missing.append(f"{f}: download {href} gives HTTP {resp.status}")
-        # and beside it the executed notebook, outputs and figures included
-        link = pg.query_selector("a.btn-download-executed-notebook-button")
-        href = link.get_attribute("href") if link else None
-        if not href or not href.endswith(".ipynb"):
-            missing.append(f"{f}: no download of the executed notebook ({href})")
-        else:
-            resp = pg.request.get(f"{book_server}/{f}.html".rsplit("/", 1)[0] + "/" + href)
-            cells = json.loads(resp.body())["cells"] if resp.ok else []
-            if not any(c.get("outputs") for c in cells):
-                missing.append(f"{f}: the executed notebook {href} has no outputs")
-        context.close()
+        page = built_html / f"{f}.html"
+        soup = BeautifulSoup(page.read_text(), "html.parser")
+        for css, what in (("a.btn-download-source-button", "source"),
+                          ("a.btn-download-executed-notebook-button", "executed")):
+            link = soup.select_one(css)
+            href = link.get("href") if link else None
+            if not href or not href.endswith(".ipynb"):
+                missing.append(f"{f}: no download of the {what} notebook ({href})")
+                continue
+            target = (page.parent / href).resolve()
+            if not target.is_file() or built_html.resolve() not in target.parents:
+                missing.append(f"{f}: the {what} download {href} is not in the build")
+                continue
+            cells = json.loads(target.read_text())["cells"]
+            has_outputs = any(c.get("outputs") for c in cells)
+            # the source is the committed notebook (no outputs); the other, its run
+            if has_outputs != (what == "executed"):
+                missing.append(f"{f}: the {what} notebook {href} has"
+                               f" {'outputs' if has_outputs else 'no outputs'}")
     assert not missing, "\n".join(missing)
 
 
