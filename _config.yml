@@ -1,4 +1,5 @@
 # Jupyter Book (version 1) configuration. Build with:
+#   python tools/build_book.py   (the notebooks in parallel, then the next line)
 #   jupyter-book build . -W -n --keep-going
 title: Delta Robot MPC
 author: The Delta Robot MPC authors

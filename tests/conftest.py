@@ -22,12 +22,15 @@ if os.environ.get("CI"):
     settings.load_profile("ci")
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "tools"))  # the tests import tools/ (build_book, ...)
 # DELTA_BUILD_DIR names another ``_build`` folder to build into and test (its parent
 # is given to ``--path-output``), e.g. to keep a development build apart.
 BUILD = Path(os.environ.get("DELTA_BUILD_DIR") or ROOT / "_build").resolve()
 HTML = BUILD / "html"
 SCREENSHOTS = BUILD / "screenshots"
-BUILD_COMMAND = ["jupyter-book", "build", ".", "-W", "-n", "--keep-going"]
+# the README's build command (tools/build_book.py: the notebooks the execution cache
+# lacks executed in parallel, then jupyter-book build . -W -n --keep-going)
+BUILD_COMMAND = ["python", "tools/build_book.py", "-W", "-n", "--keep-going"]
 if BUILD != (ROOT / "_build").resolve():
     BUILD_COMMAND += ["--path-output", str(BUILD.parent)]
 #: The build's execution cache (``execute_notebooks: cache``) and the markers of the
@@ -91,12 +94,10 @@ def book_build(tmp_path_factory, worker_id) -> subprocess.CompletedProcess:
     """
     if os.environ.get("DELTA_BOOK_PREBUILT") == "1" and (HTML / "index.html").exists():
         return subprocess.CompletedProcess(BUILD_COMMAND, 0, "prebuilt", "")
-    exe = shutil.which("jupyter-book") or str(Path(sys.executable).with_name("jupyter-book"))
-
     def build() -> subprocess.CompletedProcess:
         still = executions.wait_for_running(RUNNING)
         result = subprocess.run(
-            [exe, *BUILD_COMMAND[1:]], cwd=ROOT, capture_output=True, text=True,
+            [sys.executable, *BUILD_COMMAND[1:]], cwd=ROOT, capture_output=True, text=True,
             timeout=3000,
         )
         if still:

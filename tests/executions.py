@@ -8,8 +8,7 @@ notebook that nbmake runs without error is stored in that cache, keyed as myst-n
 keys it: the committed notebook (its code, cell metadata and kernelspec) with the
 outputs of nbmake's run. The build then renders those outputs and executes only what
 the cache lacks (a notebook nbmake has not run, or one it ran and failed). A cold
-``jupyter-book build`` outside the suite executes everything itself, as the README
-says.
+build outside the suite executes everything itself, as the README says.
 
 The kernels run as the build's do: in ``book/``, the same timeout, and an environment
 without ``MPLBACKEND`` (conftest removes it: with Agg a kernel shows no figure).

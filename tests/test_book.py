@@ -9,8 +9,8 @@ import os
 import re
 from pathlib import Path
 
+import build_book
 import pytest
-import yaml
 from conftest import BUILD, HTML, ROOT, SCREENSHOTS
 from markup import ANCHOR_LINK, bib_keys, markdown
 from prose_numbers import unglued_numbers
@@ -20,19 +20,7 @@ BOOK = ROOT / "book"
 
 def toc_files() -> list[str]:
     """Every file named in ``_toc.yml``, in reading order (without suffix)."""
-    toc = yaml.safe_load((ROOT / "_toc.yml").read_text())
-    files = [toc["root"]]
-
-    def walk(entries):
-        for entry in entries or []:
-            if "file" in entry:
-                files.append(entry["file"])
-            walk(entry.get("sections"))
-            walk(entry.get("chapters"))
-
-    walk(toc.get("parts", []))
-    walk(toc.get("chapters", []))
-    return files
+    return build_book.toc_files(ROOT)
 
 
 def notebooks() -> list[Path]:
