@@ -16,8 +16,9 @@ the notebook kernels). The stages, each one command timed on the wall clock:
 * **install** (``--install``): ``python -m venv`` and ``pip install -r
   requirements.txt`` into it (what ``.ci/run`` does; pip's cache as it is); the later
   stages then use that environment;
-* **build**: ``jupyter-book build . -W -n --keep-going``, the command the suite's
-  ``test_book_builds`` runs, executing every notebook;
+* **build**: ``python tools/build_book.py``, the README's build command (every
+  notebook executed, one per core, then ``jupyter-book build . -W -n --keep-going``),
+  which the suite's ``test_book_builds`` runs too;
 * **notebooks**: ``pytest --nbmake book/`` (every chapter executed as committed) and
   ``tests/test_notebook_variants.py`` (again with a student's changed parameters);
 * **unit tests**: the rest of ``tests/`` (``deltalib``'s unit and property tests, the
@@ -25,14 +26,18 @@ the notebook kernels). The stages, each one command timed on the wall clock:
 * **browser**: the built pages in headless Chromium (``tests/test_book.py`` on the
   HTML of the build stage, ``DELTA_BOOK_PREBUILT=1``, without ``test_book_builds``,
   which is the build stage) and, where the tree has it, the notebooks in a real
-  JupyterLab (``tests/test_jupyterlab.py``).
+  JupyterLab (``tests/test_jupyterlab.py``);
+* **suite**: ``python -m pytest --durations=0``, the README's test command as CI runs
+  it, in a second clean copy: the stages above interleaved on the two workers, each
+  notebook executed once for nbmake and the build (tests/executions.py). Its time is
+  the one the 5-minute target is about; the table adds its worker seconds by kind.
 
 Every pytest stage uses the suite's own settings (two workers, ``--dist loadgroup``).
 The table gives each stage's time and the two targets of issue 11: the cold build at
-most 2 min, the suite (build + notebooks + unit tests + browser, run one after the
-other here; ``python -m pytest`` interleaves them on its two workers) at most 5 min on
-2 cores. It runs the whole suite once, so it takes as long as the suite: the machine
-is shared, run it when you need the numbers, not in a loop.
+most 2 min, the suite at most 5 min on 2 cores (as the **suite** stage runs it; the
+other stages, one after the other, show where the time goes). It runs the whole
+suite twice, so it takes twice as long as the suite: the machine is shared, run it
+when you need the numbers, not in a loop.
 """
 
 from __future__ import annotations
@@ -107,7 +112,7 @@ def _unit_test_files(tree: Path) -> list[str]:
                   if str(p.relative_to(tree)) not in skip)
 
 
-STAGES = ("install", "build", "notebooks", "unit tests", "browser")
+STAGES = ("install", "build", "notebooks", "unit tests", "browser", "suite")
 
 
 def run_stages(workdir: Path, *, install: bool = False, quick: bool = False,
@@ -122,7 +127,8 @@ def run_stages(workdir: Path, *, install: bool = False, quick: bool = False,
     if not (only and tree.is_dir()):
         tree.mkdir(parents=True)
         _copy_tree(tree, working_tree)
-    wanted = set(only) if only else set(STAGES) - ({"notebooks", "unit tests"} if quick else set())
+    wanted = set(only) if only else set(STAGES) - (
+        {"notebooks", "unit tests", "suite"} if quick else set())
     if not install and not only:
         wanted.discard("install")
     env = {k: v for k, v in os.environ.items() if k not in ("MPLBACKEND", "VIRTUAL_ENV")}
@@ -145,8 +151,11 @@ def run_stages(workdir: Path, *, install: bool = False, quick: bool = False,
     env["PATH"] = f"{bindir}{os.pathsep}{env.get('PATH', '')}"
     pytest = [python, "-m", "pytest", "-q", "-p", "no:cacheprovider"]
     if "build" in wanted:
-        stages.append(_run("build", [jb, "build", ".", "-W", "-n", "--keep-going"], tree, env,
-                           logs))
+        # the README's build command (the notebooks in parallel, then jupyter-book);
+        # an older tree has only jupyter-book's
+        command = ([python, "tools/build_book.py"] if (tree / "tools/build_book.py").exists()
+                   else [jb, "build", ".", "-W", "-n", "--keep-going"])
+        stages.append(_run("build", command, tree, env, logs))
     if "notebooks" in wanted:
         variants = [f for f in VARIANT_TESTS if (tree / f).exists()]
         stages.append(_run("notebooks", [*pytest, "book/", *variants], tree, env, logs))
@@ -158,7 +167,47 @@ def run_stages(workdir: Path, *, install: bool = False, quick: bool = False,
         stages.append(_run("browser", [*pytest, *browser, "--deselect",
                                        "tests/test_book.py::test_book_builds"], tree,
                            dict(env, DELTA_BOOK_PREBUILT="1"), logs))
+    if "suite" in wanted:
+        # the README's test command as CI runs it, in a second clean copy (no _build,
+        # no cache): the stages interleaved on the two workers
+        fresh = workdir / "tree-suite"
+        if not fresh.is_dir():
+            fresh.mkdir(parents=True)
+            _copy_tree(fresh, working_tree)
+        stages.append(_run("suite", [python, "-m", "pytest", "--durations=0"], fresh,
+                           dict(env, PYTHONPATH=str(fresh)), logs))
     return stages
+
+
+def worker_seconds(log: Path) -> dict[str, float]:
+    """The suite's test time by kind, from the ``--durations=0`` table of its log
+    (worker seconds: setup, call and teardown summed over both workers)."""
+    kinds: dict[str, float] = {}
+    for line in log.read_text(errors="replace").splitlines():
+        parts = line.split()
+        if len(parts) < 3 or not parts[0].endswith("s") or parts[1] not in (
+                "setup", "call", "teardown"):
+            continue
+        try:
+            seconds = float(parts[0][:-1])
+        except ValueError:
+            continue
+        node = parts[2]
+        path = node.split("::")[0]
+        if path.endswith(".ipynb"):
+            kind = "notebooks (nbmake)"
+        elif node.endswith("::test_book_builds"):
+            kind = "book build"
+        elif "test_page_in_browser" in node:
+            kind = "page checks"
+        elif path.endswith("test_notebook_variants.py"):
+            kind = "changed parameters"
+        elif path.endswith("test_jupyterlab.py"):
+            kind = "JupyterLab and Notebook 7"
+        else:
+            kind = "other tests"
+        kinds[kind] = kinds.get(kind, 0.0) + seconds
+    return dict(sorted(kinds.items(), key=lambda kv: -kv[1]))
 
 
 def format_table(stages: list[Stage]) -> str:
@@ -177,6 +226,13 @@ def format_table(stages: list[Stage]) -> str:
         rows.append(f"suite, its stages one after the other: {suite / 60:.1f} min (target <= "
                     f"{SUITE_TARGET / 60:.0f} min on 2 cores: "
                     f"{'met' if suite <= SUITE_TARGET else 'NOT met'})")
+    if "suite" in by:
+        suite = by["suite"].seconds
+        rows.append(f"suite as CI runs it (python -m pytest, cold): {suite / 60:.1f} min "
+                    f"(target <= {SUITE_TARGET / 60:.0f} min on 2 cores: "
+                    f"{'met' if suite <= SUITE_TARGET else 'NOT met'}); worker seconds:")
+        for kind, seconds in worker_seconds(by["suite"].log).items():
+            rows.append(f"  {kind:<28}{seconds:>8.0f}")
     if "install" in by:
         rows.append(f"install into a fresh venv: {by['install'].seconds / 60:.1f} min "
                     "(not counted in the suite)")

@@ -3,6 +3,7 @@ into the cache the book build reads, and leaves failures to the build."""
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 import build_book  # tools/ (conftest puts it on the path)
@@ -57,3 +58,29 @@ def test_execute_caches_what_runs_and_leaves_failures_to_the_build(tmp_path, cap
     # a second run executes only what is missing
     build_book.execute([good], cache_path, jobs=2, timeout=60, allow_errors=False)
     assert "all 1 notebooks are in the cache" in capsys.readouterr().out
+
+
+def test_suite_stages_sums_worker_seconds_by_kind(tmp_path):
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(
+        "suite_stages", ROOT / "benchmarks" / "suite_stages.py")
+    stages = importlib.util.module_from_spec(spec)
+    sys.modules["suite_stages"] = stages  # (its dataclass looks itself up there)
+    spec.loader.exec_module(stages)
+    log = tmp_path / "suite.log"
+    log.write_text("\n".join([
+        "============================== slowest durations ===============================",
+        "30.00s call     book/15_real_time.ipynb::15_real_time.ipynb",
+        "50.50s setup    tests/test_book.py::test_book_builds",
+        "12.00s call     tests/test_book.py::test_page_in_browser[book/api.html-desktop]",
+        "3.00s call     tests/test_book.py::test_page_in_browser[intro.html-phone]",
+        "1.25s teardown tests/test_jupyterlab.py::test_chapter_in_jupyterlab[13_nonlinear_mpc]",
+        "2.00s call     tests/test_mpc.py::test_something",
+        "0.50s call     tests/test_notebook_variants.py::test_notebook_runs_with_changed_"
+        "parameters[14_end_effector_tracking.ipynb]",
+        "== 7 passed in 99.0s ==",
+    ]))
+    assert stages.worker_seconds(log) == {
+        "book build": 50.5, "notebooks (nbmake)": 30.0, "page checks": 15.0,
+        "other tests": 2.0, "JupyterLab and Notebook 7": 1.25, "changed parameters": 0.5}
