@@ -34,9 +34,9 @@ BUILD_COMMAND = ["python", "tools/build_book.py", "-W", "-n", "--keep-going"]
 if BUILD != (ROOT / "_build").resolve():
     BUILD_COMMAND += ["--path-output", str(BUILD.parent)]
 #: The build's execution cache (``execute_notebooks: cache``) and the markers of the
-#: notebooks nbmake is executing (see tests/executions.py).
+#: notebooks nbmake has finished in a run (see tests/executions.py).
 EXECUTION_CACHE = BUILD / ".jupyter_cache"
-RUNNING = BUILD / ".nbmake-running"
+NBMAKE_DONE = BUILD / ".nbmake-done"
 
 # Every kernel of the suite (nbmake's, the variants', the build's, JupyterLab's) runs in
 # the environment the book build gives its own: no MPLBACKEND (with Agg a kernel shows
@@ -47,7 +47,7 @@ os.environ["PYDEVD_DISABLE_FILE_VALIDATION"] = "1"
 
 def pytest_configure(config):
     # nbmake's runs go to the build's execution cache: each chapter is executed once
-    executions.record_nbmake_runs(EXECUTION_CACHE, RUNNING)
+    executions.record_nbmake_runs(EXECUTION_CACHE, NBMAKE_DONE)
 
 
 # The order in which the two workers take the tests (``--dist loadgroup`` hands them
@@ -83,11 +83,11 @@ def _run_dir(tmp_path_factory, worker_id: str) -> Path:
 
 
 @pytest.fixture(scope="session")
-def book_build(tmp_path_factory, worker_id) -> subprocess.CompletedProcess:
+def book_build(request, tmp_path_factory, worker_id) -> subprocess.CompletedProcess:
     """Build the whole book once per test run (for all workers), warnings as errors.
 
     The build renders the notebooks nbmake has already run from its execution cache
-    (it waits for those still running) and executes the rest itself.
+    (it waits for those of this session not finished yet) and executes the rest itself.
 
     Set ``DELTA_BOOK_PREBUILT=1`` to reuse an existing ``_build/html`` (or the one
     in ``DELTA_BUILD_DIR``) while working on the browser tests (never in CI).
@@ -95,13 +95,17 @@ def book_build(tmp_path_factory, worker_id) -> subprocess.CompletedProcess:
     if os.environ.get("DELTA_BOOK_PREBUILT") == "1" and (HTML / "index.html").exists():
         return subprocess.CompletedProcess(BUILD_COMMAND, 0, "prebuilt", "")
     def build() -> subprocess.CompletedProcess:
-        still = executions.wait_for_running(RUNNING)
+        # the notebooks nbmake runs in this session (each worker collects them all)
+        notebooks = sorted({Path(str(item.fspath)).name for item in request.session.items
+                            if Path(str(item.fspath)).suffix == ".ipynb"})
+        still = executions.wait_for_done(NBMAKE_DONE, notebooks)
+        executions.forget_other_runs(NBMAKE_DONE)
         result = subprocess.run(
             [sys.executable, *BUILD_COMMAND[1:]], cwd=ROOT, capture_output=True, text=True,
             timeout=3000,
         )
         if still:
-            result.stdout += f"\n(tests: nbmake was still running {still} after 15 min)"
+            result.stdout += f"\n(tests: nbmake had not finished {still} after 15 min)"
         return result
 
     return executions.shared_once(_run_dir(tmp_path_factory, worker_id), "book_build", build)

@@ -15,8 +15,10 @@ without ``MPLBACKEND`` (conftest removes it: with Agg a kernel shows no figure).
 
 Under pytest-xdist the build runs once for all workers: the first worker that needs
 it builds while holding a lock, and the others read its result (:func:`shared_once`).
-Before building, it waits for the notebooks nbmake is executing on the other worker
-(:func:`running`), so that their outputs are in the cache when the build reads it.
+Before building, it waits until nbmake has finished every notebook it runs in this
+session, on either worker (:func:`wait_for_done`), so that their outputs are in the
+cache when the build reads it. (No deadlock: conftest hands out the notebooks before
+the build, so the notebooks left are queued on, or running on, the other worker.)
 """
 
 from __future__ import annotations
@@ -82,29 +84,37 @@ def store(cache_dir: Path, path: Path, executed: nbformat.NotebookNode,
             CacheBundleIn(nb, str(path), data=data), check_validity=False, overwrite=True)
 
 
-@contextlib.contextmanager
-def running(markers: Path, path: Path) -> Iterator[None]:
-    """Mark the notebook ``path`` as being executed (see :func:`wait_for_running`)."""
+def run_id() -> str:
+    """This test run's id, the same in all its xdist workers ("local" without xdist)."""
+    return os.environ.get("PYTEST_XDIST_TESTRUNUID", "local")
+
+
+def mark_done(markers: Path, path: Path) -> None:
+    """Record that nbmake has finished the notebook ``path`` in this run (pass or fail)."""
     markers.mkdir(parents=True, exist_ok=True)
-    marker = markers / f"{path.name}.{os.getpid()}"
-    marker.touch()
-    try:
-        yield
-    finally:
-        marker.unlink(missing_ok=True)
+    (markers / f"{path.name}.{run_id()}").touch()
 
 
-def wait_for_running(markers: Path, timeout: float = 900.0) -> list[str]:
-    """Wait until no notebook is marked as running; return those still marked then."""
+def wait_for_done(markers: Path, names: list[str], timeout: float = 900.0) -> list[str]:
+    """Wait until nbmake has finished each notebook of ``names`` in this run.
+
+    Returns the names still not finished at ``timeout`` (s), e.g. after a worker
+    crashed; the build then executes those itself.
+    """
     deadline = time.monotonic() + timeout
-    while markers.is_dir():
-        left = sorted(p.name for p in markers.iterdir())
-        if not left:
-            return []
-        if time.monotonic() > deadline:
+    while True:
+        left = [n for n in names if not (markers / f"{n}.{run_id()}").exists()]
+        if not left or time.monotonic() > deadline:
             return left
         time.sleep(0.5)
-    return []
+
+
+def forget_other_runs(markers: Path) -> None:
+    """Remove the markers earlier runs left (one file per notebook and run)."""
+    if markers.is_dir():
+        for marker in markers.iterdir():
+            if not marker.name.endswith(f".{run_id()}"):
+                marker.unlink(missing_ok=True)
 
 
 def record_nbmake_runs(cache_dir: Path, markers: Path) -> None:
@@ -122,11 +132,13 @@ def record_nbmake_runs(cache_dir: Path, markers: Path) -> None:
 
     def execute(self):
         start = time.perf_counter()
-        with running(markers, Path(self.filename)):
+        try:
             result = original(self)
             if result.error is None:
                 store(cache_dir, Path(self.filename), result.nb,
                       time.perf_counter() - start)
+        finally:
+            mark_done(markers, Path(self.filename))
         return result
 
     execute.stores_in_cache = True

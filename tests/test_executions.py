@@ -86,17 +86,25 @@ def test_shared_once_makes_its_result_once_and_hands_it_to_the_others(tmp_path):
     assert [(r.returncode, r.stdout, r.stderr) for r in results] == [(0, "out", "err")] * 3
 
 
-def test_the_build_waits_for_the_notebooks_still_running(tmp_path):
-    markers = tmp_path / "running"
-    assert executions.wait_for_running(markers) == []  # nothing ever ran
-    with executions.running(markers, BOOK / "01_introduction.ipynb"):
-        left = executions.wait_for_running(markers, timeout=0.0)
-        assert len(left) == 1 and left[0].startswith("01_introduction.ipynb.")
-        done = []
-        waiter = threading.Thread(target=lambda: done.append(
-            executions.wait_for_running(markers, timeout=30)))
-        waiter.start()
-        time.sleep(0.3)
-        assert not done  # still waiting
+def test_the_build_waits_until_nbmake_has_finished_every_notebook(tmp_path, monkeypatch):
+    markers = tmp_path / "done"
+    monkeypatch.setenv("PYTEST_XDIST_TESTRUNUID", "run-a")
+    assert executions.wait_for_done(markers, []) == []  # nbmake is not in the session
+    names = ["01_introduction.ipynb", "02_delta_robot.ipynb"]
+    executions.mark_done(markers, BOOK / names[0])
+    assert executions.wait_for_done(markers, names, timeout=0.0) == names[1:]
+    done = []
+    waiter = threading.Thread(target=lambda: done.append(
+        executions.wait_for_done(markers, names, timeout=30)))
+    waiter.start()
+    time.sleep(0.3)
+    assert not done  # still waiting for the second
+    executions.mark_done(markers, BOOK / names[1])
     waiter.join()
     assert done == [[]]
+    # an earlier run's markers do not count, and the build clears them away
+    monkeypatch.setenv("PYTEST_XDIST_TESTRUNUID", "run-b")
+    assert executions.wait_for_done(markers, names, timeout=0.0) == names
+    executions.mark_done(markers, BOOK / names[0])
+    executions.forget_other_runs(markers)
+    assert sorted(p.name for p in markers.iterdir()) == [f"{names[0]}.run-b"]
