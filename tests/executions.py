@@ -85,8 +85,9 @@ def store(cache_dir: Path, path: Path, executed: nbformat.NotebookNode,
 
 
 def run_id() -> str:
-    """This test run's id, the same in all its xdist workers ("local" without xdist)."""
-    return os.environ.get("PYTEST_XDIST_TESTRUNUID", "local")
+    """This test run's id, the same in all its xdist workers (without xdist, the one
+    process that runs every test: its pid, so that no earlier run's markers count)."""
+    return os.environ.get("PYTEST_XDIST_TESTRUNUID", f"local-{os.getpid()}")
 
 
 def mark_done(markers: Path, path: Path) -> None:

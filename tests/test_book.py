@@ -9,18 +9,13 @@ import os
 import re
 from pathlib import Path
 
-import build_book
 import pytest
+from build_book import toc_files
 from conftest import BUILD, HTML, ROOT, SCREENSHOTS
 from markup import ANCHOR_LINK, bib_keys, markdown
 from prose_numbers import unglued_numbers
 
 BOOK = ROOT / "book"
-
-
-def toc_files() -> list[str]:
-    """Every file named in ``_toc.yml``, in reading order (without suffix)."""
-    return build_book.toc_files(ROOT)
 
 
 def notebooks() -> list[Path]:

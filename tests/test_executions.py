@@ -3,6 +3,7 @@ runs once for all workers."""
 
 from __future__ import annotations
 
+import os
 import subprocess
 import threading
 import time
@@ -108,3 +109,8 @@ def test_the_build_waits_until_nbmake_has_finished_every_notebook(tmp_path, monk
     executions.mark_done(markers, BOOK / names[0])
     executions.forget_other_runs(markers)
     assert sorted(p.name for p in markers.iterdir()) == [f"{names[0]}.run-b"]
+
+
+def test_without_xdist_the_run_is_this_process(monkeypatch):
+    monkeypatch.delenv("PYTEST_XDIST_TESTRUNUID", raising=False)
+    assert executions.run_id() == f"local-{os.getpid()}"
