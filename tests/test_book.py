@@ -168,8 +168,8 @@ def test_page_in_browser(page, width, browser, book_server):
     if failed:
         problems.append(f"requests that failed: {failed}")
     problems += _layout_problems(pg, width)
-    # colours are the same at both widths: their contrast is audited on desktop, and
-    # on a phone only on the first page (for the chrome a phone alone shows)
+    # colours are the same at both widths: they are audited on desktop, and on a
+    # phone only on the first page (for the chrome a phone alone shows)
     problems += _axe_problems(pg, contrast=width == DESKTOP or page == _pages()[0])
     if re.match(r"book/\d\d_", page):
         problems += _chapter_problems(pg)
@@ -327,23 +327,82 @@ def _sidebar_problems(pg, width) -> list[str]:
 THEME_VIOLATIONS: dict[tuple[str, str], str] = {}
 
 
+# One element for each distinct look of text on the page: an element with text of its
+# own, rendered, keyed by its tag, classes, colour, font, text shadow, the opacity and
+# the background colours and images behind it (up to the first opaque colour), and the
+# positioning of its ancestors. Two elements with the same key have the same contrast,
+# so axe's colour-contrast rule needs to see one of them.
+_TEXT_LOOKS_JS = r"""
+() => {
+  const styles = new Map();
+  const style = e => {
+    let s = styles.get(e);
+    if (!s) { s = getComputedStyle(e); styles.set(e, s); }
+    return s;
+  };
+  const seen = new Set();
+  const picked = [];
+  for (const el of document.body.querySelectorAll("*")) {
+    let text = false;
+    for (const n of el.childNodes) {
+      if (n.nodeType === Node.TEXT_NODE && n.textContent.trim()) { text = true; break; }
+    }
+    if (!text || !el.checkVisibility({visibilityProperty: true})) continue;
+    const cs = style(el);
+    const key = [el.tagName, el.className, cs.color, cs.fontSize, cs.fontWeight,
+                 cs.textShadow];
+    let opacity = 1;
+    for (let a = el; a; a = a.parentElement) {
+      const s = style(a);
+      opacity *= parseFloat(s.opacity);
+      if (s.position !== "static") key.push("position:" + s.position);
+      if (s.backgroundImage !== "none") key.push("image:" + s.backgroundImage.slice(0, 80));
+      const bg = s.backgroundColor;
+      if (bg !== "rgba(0, 0, 0, 0)" && bg !== "transparent") {
+        key.push(bg);
+        if (!bg.startsWith("rgba")) break;  // opaque: nothing behind it shows
+      }
+    }
+    key.push(opacity);
+    const k = key.join("|");
+    if (!seen.has(k)) { seen.add(k); picked.push(el); }
+  }
+  return picked;
+}
+"""
+
+# axe's rules on colour alone; the colours are the same at every width.
+_COLOUR_RULES = ("color-contrast", "link-in-text-block")
+
+
 def _axe_problems(pg, contrast: bool = True) -> list[str]:
     """An axe-core audit of the page (axe served from the Python package, offline).
 
-    ``contrast=False`` leaves out the colour-contrast rule, axe's slowest (half of its
-    time on a chapter, four fifths on the API page).
+    The colour-contrast rule is axe's slowest: on the API page it took four fifths of
+    the audit, checking 11 000 elements that share fewer than a hundred looks. It runs on
+    one element of each distinct look of text (``_TEXT_LOOKS_JS``), the other rules on
+    the whole page. ``contrast=False`` leaves out the rules on colour alone
+    (``_COLOUR_RULES``), for a page whose colours are audited at another width.
     """
     from axe_playwright_python.base import AXE_SCRIPT
 
     pg.evaluate(AXE_SCRIPT)
     # (no preload: axe would fetch the style sheets again, resolving their @import
     # against the page, which 404s)
-    options = {"resultTypes": ["violations"], "preload": False}
-    if not contrast:
-        options["rules"] = {"color-contrast": {"enabled": False}}
-    result = pg.evaluate("options => axe.run(document, options)", options)
+    options = {"resultTypes": ["violations"], "preload": False,
+               "rules": {"color-contrast": {"enabled": False},
+                         "link-in-text-block": {"enabled": contrast}}}
+    violations = pg.evaluate("options => axe.run(document, options)", options)["violations"]
+    if contrast:
+        violations += pg.evaluate(
+            f"options => {{ const looks = ({_TEXT_LOOKS_JS})();"
+            " return looks.length ? axe.run({include: looks}, options)"
+            " : {violations: []}; }",
+            {"resultTypes": ["violations"], "preload": False,
+             "runOnly": {"type": "rule", "values": ["color-contrast"]}},
+        )["violations"]
     problems = []
-    for v in result["violations"]:
+    for v in violations:
         if v["impact"] not in ("serious", "critical"):
             continue
         nodes = [n for n in v["nodes"]
@@ -355,6 +414,32 @@ def _axe_problems(pg, contrast: bool = True) -> list[str]:
             problems.append(f"axe {v['impact']} {v['id']} ({v['help']}): "
                             + "; ".join(n["html"][:100] for n in nodes[:3]))
     return problems
+
+
+def test_contrast_audit_finds_one_bad_look_among_many_good(browser):
+    """The contrast audit on one element per look still finds text of too low contrast:
+    a grey paragraph among 400 dark ones of the same class, pale text on a dark box
+    among the same text on white, and a look whose first element is hidden."""
+    good = "".join(f'<p class="x">Paragraph {i} <a href="#t">link</a></p>' for i in range(400))
+    pg = browser.new_page()
+    pg.set_content(
+        '<html lang="en"><head><title>t</title></head><body><main><h1 id="t">Test</h1>'
+        f"{good}"
+        '<p class="x" style="color: #bbbbbb">pale paragraph</p>'
+        '<div style="background: #333333"><p class="y" style="color: #555555">dim</p></div>'
+        '<div style="background: #ffffff"><p class="y" style="color: #555555">fine</p></div>'
+        # the first of a look hidden (a closed solution): the visible one is audited
+        '<details><summary>open</summary><p class="z" style="color: #cccccc">shut</p>'
+        '</details><p class="z" style="color: #cccccc">open pale</p>'
+        "</main></body></html>")
+    looks = pg.evaluate(f"() => ({_TEXT_LOOKS_JS})().map(e => e.textContent)")
+    assert len(looks) < 10, looks  # 400 paragraphs and links of two looks
+    problems = _axe_problems(pg)
+    pg.close()
+    assert len(problems) == 1 and "color-contrast" in problems[0], problems
+    for text in ("pale paragraph", "dim", "open pale"):
+        assert text in problems[0], problems
+    assert "fine" not in problems[0] and "Paragraph" not in problems[0], problems
 
 
 def _open(browser, book_server, page):
