@@ -54,13 +54,16 @@ def pytest_configure(config):
 # out one by one in this order): the notebooks under nbmake first, then the book
 # build (which renders their outputs), then the other long tests, then the checks of
 # the built pages (by then the build is done, so no worker waits for it), and the
-# short unit tests last, to even out the two workers' ends.
+# short unit tests last, to even out the two workers' ends (a unit test marked
+# ``long`` goes with the long runs: at the end it would keep one worker busy alone).
 def _stage(item) -> int:
     if Path(str(item.fspath)).suffix == ".ipynb":
         return 0
     if item.nodeid.endswith("::test_book_builds"):
         return 1
     if Path(str(item.fspath)).name in ("test_notebook_variants.py", "test_jupyterlab.py"):
+        return 2
+    if item.get_closest_marker("long") is not None:
         return 2
     if "built_html" in getattr(item, "fixturenames", ()):
         return 3

@@ -442,7 +442,9 @@ def test_reset_can_start_from_a_known_state(backend):
         a.reset(u_prev=[np.nan, 0, 0])
 
 
-@pytest.mark.parametrize("p", [5, 20, 60, 200])
+# at p = 200 each cvxpy step takes 10-15 s: Clarabel factors a KKT matrix with the dense
+# pre-stabilised rows (this is the case chapter 15 times only up to p = 40)
+@pytest.mark.parametrize("p", [5, 20, 60, pytest.param(200, marks=pytest.mark.long)])
 def test_prestabilised_condensing_matches_cvxpy_at_every_horizon(p):
     """Pre-stabilised condensing (the default when m = p) stays well conditioned and
     gives the same inputs as the cvxpy problem, with binding limits, up to p = 200."""
