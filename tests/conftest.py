@@ -61,9 +61,8 @@ def _stage(item) -> int:
         return 0
     if item.nodeid.endswith("::test_book_builds"):
         return 1
-    if Path(str(item.fspath)).name in ("test_notebook_variants.py", "test_jupyterlab.py"):
-        return 2
-    if item.get_closest_marker("long") is not None:
+    if (Path(str(item.fspath)).name in ("test_notebook_variants.py", "test_jupyterlab.py")
+            or item.get_closest_marker("long") is not None):
         return 2
     if "built_html" in getattr(item, "fixturenames", ()):
         return 3

@@ -371,10 +371,6 @@ _TEXT_LOOKS_JS = r"""
 }
 """
 
-# axe's rules on colour alone; the colours are the same at every width.
-_COLOUR_RULES = ("color-contrast", "link-in-text-block")
-
-
 def _axe_problems(pg, contrast: bool = True) -> list[str]:
     """An axe-core audit of the page (axe served from the Python package, offline).
 
@@ -382,7 +378,8 @@ def _axe_problems(pg, contrast: bool = True) -> list[str]:
     the audit, checking 11 000 elements that share fewer than a hundred looks. It runs on
     one element of each distinct look of text (``_TEXT_LOOKS_JS``), the other rules on
     the whole page. ``contrast=False`` leaves out the rules on colour alone
-    (``_COLOUR_RULES``), for a page whose colours are audited at another width.
+    (color-contrast, link-in-text-block), for a page whose colours are audited at
+    another width (they are the same at every width).
     """
     from axe_playwright_python.base import AXE_SCRIPT
 
