@@ -9,9 +9,11 @@ from __future__ import annotations
 
 import json
 import re
+import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 from conftest import ROOT
 from hypothesis import given
@@ -81,6 +83,54 @@ def test_glued_text_compares_and_hashes_as_its_text():
     assert GluedText("1.5") == "1.5" and GluedText("1.5") == GluedText("1.5")
     assert GluedText("1.5") != 1.5
     assert len({GluedText("a"), GluedText("a")}) == 1
+
+
+# deltalib.notebook writes and formats glued values itself, without importing myst-nb
+# (its module docstring says why): these hold it to what myst-nb writes and reads.
+_TEXTS = st.one_of(
+    st.floats(allow_nan=False, allow_infinity=False, width=64).map(repr),
+    st.integers(min_value=-10**12, max_value=10**12).map(repr),
+    st.text(max_size=12).map(repr),
+    st.sampled_from(["np.float64(2.5)", "array([1., 2.])", "stable", "", "(1, 2)"]),
+)
+_FORMATS = st.sampled_from(["", "s", ".1f", ".3g", ".2e", ".0%", "d", "x", ">8", "10.2f", "n"])
+
+
+@given(text=_TEXTS, fmt=_FORMATS)
+def test_glued_values_are_formatted_as_the_html_book_formats_them(text, fmt):
+    def outcome(function):
+        try:
+            return function(text, fmt)
+        except (TypeError, ValueError) as exc:  # e.g. a text with "d"
+            return type(exc)
+    assert outcome(notebook._as_text) == outcome(format_plain_text)
+
+
+@pytest.mark.parametrize("display", [False, True])
+@pytest.mark.parametrize("value", [2.5, 120, "stable, 3 of 4", np.arange(3.0),
+                                   GluedText("1.5")], ids=repr)
+def test_glue_writes_the_output_myst_nb_glue_writes(monkeypatch, value, display):
+    from IPython.core import display_functions
+    from IPython.core.interactiveshell import InteractiveShell
+    from myst_nb import glue as myst_nb_glue
+
+    published = []
+    monkeypatch.setattr(InteractiveShell, "initialized", classmethod(lambda cls: True))
+    monkeypatch.setattr(display_functions, "publish_display_data",
+                        lambda **kwargs: published.append(kwargs))
+    glue("k", value, display=display)
+    myst_nb_glue("k", value, display=display)
+    ours, theirs = published
+    assert ours == theirs and "k" == ours["metadata"]["scrapbook"]["name"]
+
+
+def test_importing_the_glue_does_not_import_nbformat():
+    # nbformat imports jsonschema, 3 to 5 s at every kernel start (see the module)
+    code = ("import sys, deltalib.notebook; print(sorted(m for m in "
+            "('myst_nb', 'nbformat', 'jsonschema', 'rfc3987_syntax') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True, cwd=ROOT).stdout
+    assert out.strip() == "[]", f"importing deltalib.notebook imported {out.strip()}"
 
 
 @pytest.mark.parametrize("text, spec", [('glued("st-x:.1f")', "st-x:.1f"),
