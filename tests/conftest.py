@@ -23,6 +23,8 @@ if os.environ.get("CI"):
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tools"))  # the tests import tools/ (build_book, ...)
+import kernel_channels  # noqa: E402  (tools/)
+
 # DELTA_BUILD_DIR names another ``_build`` folder to build into and test (its parent
 # is given to ``--path-output``), e.g. to keep a development build apart.
 BUILD = Path(os.environ.get("DELTA_BUILD_DIR") or ROOT / "_build").resolve()
@@ -48,6 +50,9 @@ os.environ["PYDEVD_DISABLE_FILE_VALIDATION"] = "1"
 def pytest_configure(config):
     # nbmake's runs go to the build's execution cache: each chapter is executed once
     executions.record_nbmake_runs(EXECUTION_CACHE, NBMAKE_DONE)
+    # nbmake's and the variants' nbclient read a kernel's reply when it arrives, not at
+    # the cell's timeout after a widget cell (tools/kernel_channels.py says why)
+    kernel_channels.poll_in_slices()
 
 
 # The order in which the two workers take the tests (``--dist loadgroup`` hands them

@@ -84,3 +84,85 @@ def test_suite_stages_sums_worker_seconds_by_kind(tmp_path):
     assert stages.worker_seconds(log) == {
         "book build": 50.5, "notebooks (nbmake)": 30.0, "page checks": 15.0,
         "other tests": 2.0, "JupyterLab and Notebook 7": 1.25, "changed parameters": 0.5}
+
+
+# tools/kernel_channels.py: a kernel channel waits for a message in short slices, so
+# that a reply whose arrival signal was used up is read within one slice.
+class _Socket:
+    """A stand-in for a ZMQ socket: ready after ``ready_after`` polls, on a fake clock."""
+
+    def __init__(self, clock: list[float], ready_after: int | None):
+        self.clock, self.ready_after, self.polls = clock, ready_after, []
+
+    async def poll(self, timeout_ms):
+        self.polls.append(timeout_ms)
+        if self.ready_after is not None and len(self.polls) > self.ready_after:
+            return 1
+        self.clock[0] += timeout_ms / 1000  # nothing came: the whole slice went by
+        return 0
+
+
+def _channel(monkeypatch, ready_after):
+    import types
+
+    import kernel_channels
+
+    clock = [0.0]
+    monkeypatch.setattr(kernel_channels.time, "monotonic", lambda: clock[0])
+
+    async def recv():
+        return {"msg_type": "execute_reply"}
+
+    return types.SimpleNamespace(socket=_Socket(clock, ready_after), _recv=recv), clock
+
+
+@pytest.mark.parametrize("timeout", [None, 120.0])
+def test_a_reply_is_read_within_a_slice_of_its_arrival(monkeypatch, timeout):
+    import asyncio
+
+    import kernel_channels
+
+    channel, clock = _channel(monkeypatch, ready_after=7)
+    msg = asyncio.run(kernel_channels._get_msg_in_slices(channel, timeout))
+    assert msg == {"msg_type": "execute_reply"}
+    # it was found by the eighth poll, 3.5 s in, not at the end of a 120 s poll
+    assert len(channel.socket.polls) == 8 and clock[0] == pytest.approx(3.5)
+    assert max(channel.socket.polls) <= kernel_channels.SLICE * 1000
+
+
+def test_an_empty_channel_raises_empty_after_the_same_timeout(monkeypatch):
+    import asyncio
+    from queue import Empty
+
+    import kernel_channels
+
+    channel, clock = _channel(monkeypatch, ready_after=None)
+    with pytest.raises(Empty):
+        asyncio.run(kernel_channels._get_msg_in_slices(channel, 2.2))
+    # 0.5 + 0.5 + 0.5 + 0.5 + 0.2 s (a millisecond may go to rounding)
+    assert clock[0] == pytest.approx(2.2, abs=2e-3)
+    assert channel.socket.polls[:4] == [500] * 4 and 2199 <= sum(channel.socket.polls) <= 2200
+
+
+def test_the_suite_build_and_sphinx_read_replies_in_slices(tmp_path):
+    import kernel_channels
+    from jupyter_client.channels import AsyncZMQSocketChannel
+
+    # this process (conftest), as nbmake's and the variants' executions see it
+    assert AsyncZMQSocketChannel.get_msg is kernel_channels._get_msg_in_slices
+    kernel_channels.restore()
+    try:
+        assert AsyncZMQSocketChannel.get_msg is not kernel_channels._get_msg_in_slices
+        # the build's workers: executing a notebook puts it back in place
+        nb = _notebook(tmp_path / "n.ipynb", "print(1)")
+        _, ok, _, _ = build_book._execute_one(str(tmp_path / "c"), str(nb), 60, False)
+        assert ok and AsyncZMQSocketChannel.get_msg is kernel_channels._get_msg_in_slices
+        # the Sphinx extension, for a plain jupyter-book build
+        kernel_channels.restore()
+        sys.path.insert(0, str(ROOT / "book" / "_ext"))
+        import bookfixes
+
+        bookfixes._read_replies_when_they_arrive()
+        assert AsyncZMQSocketChannel.get_msg is kernel_channels._get_msg_in_slices
+    finally:
+        kernel_channels.poll_in_slices()

@@ -27,12 +27,16 @@
   :class:`OutputFigure`). jupyterlab-myst renders the same markup as "Figure n:
   caption" under the live output and resolves ``{numref}`` to it; myst-nb's way,
   a caption in the code cell's metadata, is invisible in JupyterLab.
+* The notebooks this build executes itself (``jupyter-book build .`` without
+  ``tools/build_book.py``) are executed with ``tools/kernel_channels.py``, which keeps
+  nbclient from waiting out a cell's timeout after a widget cell.
 """
 
 from __future__ import annotations
 
 import re
 import struct
+import sys
 from pathlib import Path
 
 from docutils import nodes
@@ -405,7 +409,19 @@ def _register_glued_role(app):
     app.add_role("eval", GluedRole(), override=True)
 
 
+def _read_replies_when_they_arrive() -> None:
+    """A plain ``jupyter-book build`` executes the notebooks in this process: its
+    nbclient reads kernel replies as ``tools/build_book.py`` and the tests do."""
+    tools = str(Path(__file__).resolve().parents[2] / "tools")
+    if tools not in sys.path:
+        sys.path.insert(0, tools)
+    from kernel_channels import poll_in_slices
+
+    poll_in_slices()
+
+
 def setup(app):
+    _read_replies_when_they_arrive()
     app.connect("builder-inited", _register_glued_role)
     app.add_directive("figure", OutputFigure, override=True)
     app.add_transform(OutputFigureTransform)
