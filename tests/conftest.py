@@ -23,7 +23,8 @@ if os.environ.get("CI"):
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tools"))  # the tests import tools/ (build_book, ...)
-import kernel_channels  # noqa: E402  (tools/)
+sys.path.insert(0, str(ROOT / "book" / "_ext"))  # and the book's extensions
+import kernel_channels  # noqa: E402  (book/_ext/)
 
 # DELTA_BUILD_DIR names another ``_build`` folder to build into and test (its parent
 # is given to ``--path-output``), e.g. to keep a development build apart.
@@ -51,7 +52,7 @@ def pytest_configure(config):
     # nbmake's runs go to the build's execution cache: each chapter is executed once
     executions.record_nbmake_runs(EXECUTION_CACHE, NBMAKE_DONE)
     # nbmake's and the variants' nbclient read a kernel's reply when it arrives, not at
-    # the cell's timeout after a widget cell (tools/kernel_channels.py says why)
+    # the cell's timeout after a widget cell (book/_ext/kernel_channels.py says why)
     kernel_channels.poll_in_slices()
 
 

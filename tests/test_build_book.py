@@ -86,7 +86,7 @@ def test_suite_stages_sums_worker_seconds_by_kind(tmp_path):
         "other tests": 2.0, "JupyterLab and Notebook 7": 1.25, "changed parameters": 0.5}
 
 
-# tools/kernel_channels.py: a kernel channel waits for a message in short slices, so
+# book/_ext/kernel_channels.py: a kernel channel waits for a message in short slices, so
 # that a reply whose arrival signal was used up is read within one slice.
 class _Socket:
     """A stand-in for a ZMQ socket: ready after ``ready_after`` polls, on a fake clock."""
@@ -100,6 +100,16 @@ class _Socket:
             return 1
         self.clock[0] += timeout_ms / 1000  # nothing came: the whole slice went by
         return 0
+
+
+def _run(coroutine):
+    """Run a coroutine to its end in a thread of its own (this thread may already run
+    an event loop, left by an earlier test of the same worker)."""
+    import asyncio
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(1) as pool:
+        return pool.submit(asyncio.run, coroutine).result()
 
 
 def _channel(monkeypatch, ready_after):
@@ -118,12 +128,10 @@ def _channel(monkeypatch, ready_after):
 
 @pytest.mark.parametrize("timeout", [None, 120.0])
 def test_a_reply_is_read_within_a_slice_of_its_arrival(monkeypatch, timeout):
-    import asyncio
-
     import kernel_channels
 
     channel, clock = _channel(monkeypatch, ready_after=7)
-    msg = asyncio.run(kernel_channels._get_msg_in_slices(channel, timeout))
+    msg = _run(kernel_channels._get_msg_in_slices(channel, timeout))
     assert msg == {"msg_type": "execute_reply"}
     # it was found by the eighth poll, 3.5 s in, not at the end of a 120 s poll
     assert len(channel.socket.polls) == 8 and clock[0] == pytest.approx(3.5)
@@ -131,14 +139,13 @@ def test_a_reply_is_read_within_a_slice_of_its_arrival(monkeypatch, timeout):
 
 
 def test_an_empty_channel_raises_empty_after_the_same_timeout(monkeypatch):
-    import asyncio
     from queue import Empty
 
     import kernel_channels
 
     channel, clock = _channel(monkeypatch, ready_after=None)
     with pytest.raises(Empty):
-        asyncio.run(kernel_channels._get_msg_in_slices(channel, 2.2))
+        _run(kernel_channels._get_msg_in_slices(channel, 2.2))
     # 0.5 + 0.5 + 0.5 + 0.5 + 0.2 s (a millisecond may go to rounding)
     assert clock[0] == pytest.approx(2.2, abs=2e-3)
     assert channel.socket.polls[:4] == [500] * 4 and 2199 <= sum(channel.socket.polls) <= 2200

@@ -18,7 +18,7 @@ A notebook that fails here is not cached: the build executes it again and report
 error, with its traceback, exactly as a plain ``jupyter-book build`` would.
 
 Every execution here (and in the Sphinx build and the tests) reads the kernel's replies
-through ``tools/kernel_channels.py``, which keeps nbclient from waiting out a cell's
+through ``book/_ext/kernel_channels.py``, which keeps nbclient from waiting out a cell's
 timeout after a widget cell (its docstring says why).
 """
 
@@ -76,6 +76,9 @@ def _execute_one(cache_path: str, notebook: str, timeout: int,
     """Execute one notebook into the cache (in its own process; see :func:`execute`)."""
     from jupyter_cache import get_cache
     from jupyter_cache.executors import load_executor
+
+    if str(ROOT / "book" / "_ext") not in sys.path:
+        sys.path.insert(0, str(ROOT / "book" / "_ext"))
     from kernel_channels import poll_in_slices
 
     poll_in_slices()  # a widget's state sent back must not hold up the reply (module doc)

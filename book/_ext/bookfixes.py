@@ -28,7 +28,7 @@
   caption" under the live output and resolves ``{numref}`` to it; myst-nb's way,
   a caption in the code cell's metadata, is invisible in JupyterLab.
 * The notebooks this build executes itself (``jupyter-book build .`` without
-  ``tools/build_book.py``) are executed with ``tools/kernel_channels.py``, which keeps
+  ``tools/build_book.py``) are executed with ``book/_ext/kernel_channels.py``, which keeps
   nbclient from waiting out a cell's timeout after a widget cell.
 """
 
@@ -412,9 +412,9 @@ def _register_glued_role(app):
 def _read_replies_when_they_arrive() -> None:
     """A plain ``jupyter-book build`` executes the notebooks in this process: its
     nbclient reads kernel replies as ``tools/build_book.py`` and the tests do."""
-    tools = str(Path(__file__).resolve().parents[2] / "tools")
-    if tools not in sys.path:
-        sys.path.insert(0, tools)
+    here = str(Path(__file__).resolve().parent)
+    if here not in sys.path:
+        sys.path.insert(0, here)
     from kernel_channels import poll_in_slices
 
     poll_in_slices()
